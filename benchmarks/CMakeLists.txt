@@ -1,0 +1,15 @@
+# One benchmark binary, fishproj_benchmarks, from every benchmarks/bench_*.cpp. It is built for
+# the machine it runs on (-O3 -march=native on this target only, never on fishproj itself).
+find_package(benchmark REQUIRED)
+find_package(Ceres 2.0 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+find_package(OpenCV QUIET COMPONENTS ccalib)
+
+file(GLOB FISHPROJ_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+add_executable(fishproj_benchmarks ${FISHPROJ_BENCH_SOURCES})
+target_include_directories(fishproj_benchmarks PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                           ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/examples/common)
+target_include_directories(fishproj_benchmarks SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(fishproj_benchmarks PRIVATE fishproj::fishproj fishproj_dev_flags
+                      benchmark::benchmark benchmark::benchmark_main Ceres::ceres ${OpenCV_LIBS})
+target_compile_options(fishproj_benchmarks PRIVATE -O3 -march=native)

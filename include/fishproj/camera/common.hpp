@@ -1,0 +1,143 @@
+// fishproj — wide-angle camera geometry. BSD-3-Clause.
+/// \file
+/// Pieces shared by every camera model: compile-time optional Jacobians, finiteness tests
+/// that work for float, double and ceres::Jet, thresholds as functions of the scalar, and the
+/// affine "intrinsics" step (pixels <-> normalised coordinates) that all models of the
+/// pinhole family share.
+///
+/// Pixel convention (everywhere in fishproj): the centre of the top-left pixel is (0, 0), as in
+/// OpenCV; u grows to the right, v grows downwards.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstddef>
+#include <type_traits>
+
+namespace fishproj {
+namespace detail {
+
+/// True when a Jacobian argument type is a real pointer rather than the default nullptr_t.
+template <class J>
+inline constexpr bool kJacobianType = !std::is_same_v<std::decay_t<J>, std::nullptr_t>;
+
+/// True when the caller asked for this Jacobian: a pointer type that is also non-null at run
+/// time (Ceres hands out null pointers for blocks it does not need).
+template <class J>
+inline bool wants(J jacobian) {
+  if constexpr (kJacobianType<J>) {
+    return jacobian != nullptr;
+  } else {
+    return false;
+  }
+}
+
+/// *jacobian = value when the caller passed a Jacobian pointer; nothing for nullptr_t.
+template <class J, class M>
+inline void assign(J jacobian, const M& value) {
+  if constexpr (kJacobianType<J>) *jacobian = value;
+}
+
+/// Compile-time shape check of a Jacobian pointer: rows x cols, or Dynamic in either.
+template <int Rows, int Cols, class J>
+constexpr void check_jacobian_shape() {
+  if constexpr (kJacobianType<J>) {
+    static_assert(std::is_pointer_v<std::decay_t<J>>, "Jacobian arguments are pointers");
+    using M = std::remove_cv_t<std::remove_pointer_t<std::decay_t<J>>>;
+    static_assert(M::RowsAtCompileTime == Rows || M::RowsAtCompileTime == Eigen::Dynamic,
+                  "Jacobian has the wrong number of rows");
+    static_assert(M::ColsAtCompileTime == Cols || M::ColsAtCompileTime == Eigen::Dynamic,
+                  "Jacobian has the wrong number of columns");
+  }
+}
+
+/// isfinite for any scalar: unqualified so that ceres::isfinite(Jet) is found by ADL
+/// (it also checks the derivative part).
+template <class T>
+inline bool is_finite(const T& x) {
+  using std::isfinite;
+  return isfinite(x);
+}
+
+template <class Derived>
+inline bool all_finite(const Eigen::MatrixBase<Derived>& m) {
+  for (Eigen::Index i = 0; i < m.size(); ++i) {
+    if (!is_finite(m.derived().coeff(i))) return false;
+  }
+  return true;
+}
+
+/// Machine epsilon of T (for a Jet, that of its scalar part).
+template <class T>
+inline T epsilon() {
+  return T(Eigen::NumTraits<T>::epsilon());
+}
+
+/// The square of the threshold below which a model switches to a series near a removable
+/// singularity: sqrt(eps), so that the first neglected term (of order threshold^3) is far
+/// below one ulp for float and double alike.
+template <class T>
+inline T series_threshold_sq() {
+  using std::sqrt;
+  return sqrt(epsilon<T>());
+}
+
+/// Checks the four intrinsics every model starts with: fx, fy > 0, all finite.
+template <class Params>
+inline bool intrinsics_valid(const Params& p) {
+  using T = typename Params::Scalar;
+  return all_finite(p) && p[0] > T(0) && p[1] > T(0);
+}
+
+/// uv = (fx * mx + cx, fy * my + cy).
+template <class Params, class T, class D>
+inline void write_pixel(const Params& p, const T& mx, const T& my, Eigen::MatrixBase<D>& uv) {
+  static_assert(D::SizeAtCompileTime == 2 || D::SizeAtCompileTime == Eigen::Dynamic,
+                "uv must be a 2-vector");
+  uv(0) = p[0] * mx + p[2];
+  uv(1) = p[1] * my + p[3];
+}
+
+/// d_uv_d_point = diag(fx, fy) * d_m_d_point, assigned whole.
+template <class Params, class T, class J>
+inline void write_d_uv_d_point(const Params& p, const Eigen::Matrix<T, 2, 3>& d_m_d_point,
+                               J jacobian) {
+  assign(jacobian, Eigen::Matrix<T, 2, 1>(p[0], p[1]).asDiagonal() * d_m_d_point);
+}
+
+/// d_uv_d_params for a model whose only parameters are the four intrinsics.
+template <class T, class J>
+inline void write_d_uv_d_intrinsics(const T& mx, const T& my, J jacobian) {
+  Eigen::Matrix<T, 2, 4> j;
+  j << mx, T(0), T(1), T(0),  //
+      T(0), my, T(0), T(1);
+  assign(jacobian, j);
+}
+
+/// Normalised coordinates m = ((u - cx) / fx, (v - cy) / fy).
+template <class Params, class D>
+inline Eigen::Matrix<typename Params::Scalar, 2, 1> normalized(const Params& p,
+                                                               const Eigen::MatrixBase<D>& uv) {
+  using T = typename Params::Scalar;
+  return Eigen::Matrix<T, 2, 1>((T(uv(0)) - p[2]) / p[0], (T(uv(1)) - p[3]) / p[1]);
+}
+
+/// d_ray_d_uv = d_ray_d_m * diag(1 / fx, 1 / fy).
+template <class Params, class T>
+inline Eigen::Matrix<T, 3, 2> d_ray_d_uv_from_m(const Params& p,
+                                                const Eigen::Matrix<T, 3, 2>& d_ray_d_m) {
+  return d_ray_d_m * Eigen::Matrix<T, 2, 1>(T(1) / p[0], T(1) / p[1]).asDiagonal();
+}
+
+/// The first four columns of d_ray_d_params: how the ray moves with fx, fy, cx, cy through m.
+template <class Params, class T>
+inline Eigen::Matrix<T, 3, 4> d_ray_d_intrinsics(const Params& p, const Eigen::Matrix<T, 2, 1>& m,
+                                                 const Eigen::Matrix<T, 3, 2>& d_ray_d_m) {
+  Eigen::Matrix<T, 2, 4> d_m_d_k;
+  d_m_d_k << -m[0] / p[0], T(0), T(-1) / p[0], T(0),  //
+      T(0), -m[1] / p[1], T(0), T(-1) / p[1];
+  return d_ray_d_m * d_m_d_k;
+}
+
+}  // namespace detail
+}  // namespace fishproj

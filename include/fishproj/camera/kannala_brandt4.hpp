@@ -1,0 +1,215 @@
+// fishproj — wide-angle camera geometry. BSD-3-Clause.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+
+#include "fishproj/camera/common.hpp"
+
+namespace fishproj {
+
+/// \brief Kannala-Brandt camera with four radial terms (KB4), parameters
+/// \f$[f_x, f_y, c_x, c_y, k_1, k_2, k_3, k_4]\f$ — OpenCV's `cv::fisheye` model
+/// (J. Kannala, S. Brandt, "A generic camera model and calibration method for conventional,
+/// wide-angle, and fish-eye lenses", TPAMI 28(8), 2006, Eq. (6) with four terms).
+///
+/// With \f$\rho = \sqrt{x^2 + y^2}\f$, \f$\theta = \operatorname{atan2}(\rho, z)\f$ (atan2, not
+/// OpenCV's atan(ρ/z), so that it works beyond 90°) and
+/// \f$\theta_d = \theta (1 + k_1\theta^2 + k_2\theta^4 + k_3\theta^6 + k_4\theta^8)\f$:
+/// \f[ \pi(\mathbf{p}) = \begin{pmatrix} f_x\, \theta_d\, x / \rho + c_x
+///     \\ f_y\, \theta_d\, y / \rho + c_y \end{pmatrix}, \qquad
+///     \Omega = \{\mathbf{p} \ne 0 \mid \theta < \pi\}, \f]
+/// with the same on-axis series for \f$\theta / \rho\f$ as the equidistant model.
+///
+/// Unprojection: \f$\theta_d = \lVert \mathbf{m} \rVert\f$ with
+/// \f$\mathbf{m} = ((u - c_x)/f_x, (v - c_y)/f_y)\f$; \f$\theta\f$ solves
+/// \f$\theta_d(\theta) = \theta_d\f$ by a fixed number (kNewtonSteps) of Newton steps from
+/// \f$\theta = \theta_d\f$ (fixed, so that ceres::Jet derivatives follow the iteration), and
+/// \f[ \pi^{-1}(\mathbf{u}) = \left(\frac{\sin\theta}{\theta_d}\, \mathbf{m},\;
+///     \cos\theta\right). \f]
+/// \f$\Theta\f$: the pixels for which the iteration converged to a \f$\theta \in [0, \pi)\f$
+/// where \f$\theta_d(\theta)\f$ is increasing (\f$d\theta_d / d\theta > 0\f$): the part of the
+/// image the lens polynomial maps one-to-one. Where \f$\theta_d^2 < \sqrt{\epsilon}\f$ the
+/// first-order series around the centre is used.
+///
+/// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$ or any parameter not
+/// finite), NaN or infinite inputs, the origin, and inputs outside \f$\Omega\f$ / \f$\Theta\f$.
+/// When false, the outputs (and requested Jacobians) are still written with the closed-form
+/// expressions evaluated at the input; they may be non-finite and must not be used.
+template <class T>
+class KannalaBrandt4 {
+ public:
+  using Scalar = T;
+  static constexpr int kNumParams = 8;
+  static constexpr int kNewtonSteps = 12;
+  using Params = Eigen::Matrix<T, kNumParams, 1>;
+  static constexpr const char* kName = "kb4";
+
+  /// Unit focal lengths, principal point at the origin, k = 0 (the equidistant model).
+  KannalaBrandt4() { params_ << T(1), T(1), T(0), T(0), T(0), T(0), T(0), T(0); }
+  explicit KannalaBrandt4(const Params& params) : params_(params) {}
+
+  const Params& params() const { return params_; }
+  Params& params() { return params_; }
+  /// True when fx, fy > 0 and all parameters are finite.
+  bool params_valid() const { return detail::intrinsics_valid(params_); }
+
+  /// Projects a 3D point to pixels; optional 2x3 and 2x8 Jacobians.
+  template <class D1, class D2, class J1 = std::nullptr_t, class J2 = std::nullptr_t>
+  bool project(const Eigen::MatrixBase<D1>& point, Eigen::MatrixBase<D2>& uv,
+               J1 d_uv_d_point = nullptr, J2 d_uv_d_params = nullptr) const;
+
+  /// Unprojects a pixel to a unit ray; optional 3x2 and 3x8 Jacobians.
+  template <class D1, class D2, class J1 = std::nullptr_t, class J2 = std::nullptr_t>
+  bool unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBase<D2>& ray,
+                 J1 d_ray_d_uv = nullptr, J2 d_ray_d_params = nullptr) const;
+
+ private:
+  /// P(t) = 1 + k1 t + k2 t^2 + k3 t^3 + k4 t^4 and dP/dt.
+  T poly(const T& t) const {
+    return T(1) + t * (params_[4] + t * (params_[5] + t * (params_[6] + t * params_[7])));
+  }
+  T poly_dt(const T& t) const {
+    return params_[4] + t * (T(2) * params_[5] + t * (T(3) * params_[6] + t * T(4) * params_[7]));
+  }
+
+  Params params_;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+template <class T>
+template <class D1, class D2, class J1, class J2>
+bool KannalaBrandt4<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::MatrixBase<D2>& uv,
+                                J1 d_uv_d_point, J2 d_uv_d_params) const {
+  detail::check_jacobian_shape<2, 3, J1>();
+  detail::check_jacobian_shape<2, kNumParams, J2>();
+  using std::atan2;
+  using std::sqrt;
+  const T x = T(point(0)), y = T(point(1)), z = T(point(2));
+  const T rho2 = x * x + y * y;
+  const T z2 = z * z;
+  const T d2 = rho2 + z2;
+
+  // g = theta / rho and h = (dg/dx) / x, as in the equidistant model.
+  T g, h;
+  if (z > T(0) && rho2 < detail::series_threshold_sq<T>() * z2) {
+    // Series near the axis: sqrt(rho2) would give NaN derivatives at rho = 0.
+    const T t = rho2 / z2;
+    const T z_inv = T(1) / z;
+    g = z_inv * (T(1) + t * (T(-1) / T(3) + t / T(5)));
+    h = z_inv * z_inv * z_inv * (T(-2) / T(3) + t * T(4) / T(5));
+  } else {
+    const T rho = sqrt(rho2);
+    const T theta = atan2(rho, z);
+    g = theta / rho;
+    h = (z / d2 - g) / rho2;
+  }
+  const T theta2 = g * g * rho2;
+  const T p = poly(theta2);
+  const T big_g = g * p;  // theta_d / rho
+  const T mx = big_g * x, my = big_g * y;
+  detail::write_pixel(params_, mx, my, uv);
+
+  if (detail::wants(d_uv_d_point)) {
+    // dtheta2/dx = x * 2 g z / d2, dtheta2/dz = -2 g rho2 / d2 (theta2 = theta^2).
+    const T dp = poly_dt(theta2);
+    const T big_h = h * p + g * dp * T(2) * g * z / d2;
+    const T dg_dz = -p / d2 - g * dp * T(2) * g * rho2 / d2;
+    Eigen::Matrix<T, 2, 3> d_m;
+    d_m << big_g + x * x * big_h, x * y * big_h, x * dg_dz,  //
+        x * y * big_h, big_g + y * y * big_h, y * dg_dz;
+    detail::write_d_uv_d_point(params_, d_m, d_uv_d_point);
+  }
+  if (detail::wants(d_uv_d_params)) {
+    const T fx = params_[0], fy = params_[1];
+    const T ex = fx * g * x, ey = fy * g * y;  // d u / d k_i = fx (theta x / rho) theta^(2i)
+    const T t1 = theta2, t2 = t1 * theta2, t3 = t2 * theta2, t4 = t3 * theta2;
+    Eigen::Matrix<T, 2, kNumParams> j;
+    j << mx, T(0), T(1), T(0), ex * t1, ex * t2, ex * t3, ex * t4,  //
+        T(0), my, T(0), T(1), ey * t1, ey * t2, ey * t3, ey * t4;
+    detail::assign(d_uv_d_params, j);
+  }
+
+  return params_valid() && detail::is_finite(x) && detail::is_finite(y) && detail::is_finite(z) &&
+         (rho2 > T(0) || z > T(0));
+}
+
+template <class T>
+template <class D1, class D2, class J1, class J2>
+bool KannalaBrandt4<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBase<D2>& ray,
+                                  J1 d_ray_d_uv, J2 d_ray_d_params) const {
+  detail::check_jacobian_shape<3, 2, J1>();
+  detail::check_jacobian_shape<3, kNumParams, J2>();
+  using std::abs;
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const Eigen::Matrix<T, 2, 1> m = detail::normalized(params_, uv);
+  const T td2 = m[0] * m[0] + m[1] * m[1];  // theta_d^2
+
+  bool ok = params_valid() && detail::is_finite(td2);
+  // S = sin(theta) / theta_d, C = cos(theta); K = (dS/dtheta_d) / theta_d;
+  // L = (dC/dtheta_d) / theta_d; dS_dk, dC_dk: derivatives with respect to k1..k4.
+  T s, c, k, l;
+  Eigen::Matrix<T, 1, 4> ds_dk, dc_dk;
+  if (td2 < detail::series_threshold_sq<T>()) {
+    // First order around the centre: theta = theta_d (1 - k1 theta_d^2) + O(theta_d^5);
+    // sqrt(td2) would give NaN derivatives at the centre.
+    s = T(1) - (T(1) / T(6) + params_[4]) * td2;
+    c = T(1) - td2 / T(2);
+    k = -(T(1) / T(3) + T(2) * params_[4]);
+    l = T(-1);
+    ds_dk << -td2, T(0), T(0), T(0);
+    dc_dk.setZero();
+  } else {
+    const T theta_d = sqrt(td2);
+    T theta = theta_d;
+    for (int i = 0; i < kNewtonSteps; ++i) {
+      const T t = theta * theta;
+      const T f = theta * poly(t) - theta_d;
+      const T df = poly(t) + T(2) * t * poly_dt(t);
+      theta = theta - f / df;
+    }
+    const T t = theta * theta;
+    const T df = poly(t) + T(2) * t * poly_dt(t);  // d theta_d / d theta
+    const T residual = theta * poly(t) - theta_d;
+    ok = ok && df > T(0) && theta >= T(0) && theta < T(EIGEN_PI) &&
+         abs(residual) <= T(64) * detail::epsilon<T>() * (T(1) + theta_d);
+    const T st = sin(theta), ct = cos(theta);
+    const T dtheta_dtd = T(1) / df;
+    s = st / theta_d;
+    c = ct;
+    k = (ct * dtheta_dtd * theta_d - st) / (td2 * theta_d);
+    l = -st * dtheta_dtd / theta_d;
+    // d theta / d k_i = -theta^(2i+1) / df.
+    const T t1 = t, t2 = t1 * t, t3 = t2 * t, t4 = t3 * t;
+    const Eigen::Matrix<T, 1, 4> dtheta_dk =
+        Eigen::Matrix<T, 1, 4>(t1, t2, t3, t4) * (-theta * dtheta_dtd);
+    ds_dk = dtheta_dk * (ct / theta_d);
+    dc_dk = dtheta_dk * (-st);
+  }
+  ray(0) = s * m[0];
+  ray(1) = s * m[1];
+  ray(2) = c;
+
+  if (detail::wants(d_ray_d_uv) || detail::wants(d_ray_d_params)) {
+    Eigen::Matrix<T, 3, 2> d_ray_d_m;
+    d_ray_d_m << s + k * m[0] * m[0], k * m[0] * m[1],  //
+        k * m[0] * m[1], s + k * m[1] * m[1],           //
+        l * m[0], l * m[1];
+    if (detail::wants(d_ray_d_uv))
+      detail::assign(d_ray_d_uv, detail::d_ray_d_uv_from_m(params_, d_ray_d_m));
+    if (detail::wants(d_ray_d_params)) {
+      Eigen::Matrix<T, 3, kNumParams> j;
+      j.template leftCols<4>() = detail::d_ray_d_intrinsics(params_, m, d_ray_d_m);
+      j.template block<1, 4>(0, 4) = ds_dk * m[0];
+      j.template block<1, 4>(1, 4) = ds_dk * m[1];
+      j.template block<1, 4>(2, 4) = dc_dk;
+      detail::assign(d_ray_d_params, j);
+    }
+  }
+  return ok;
+}
+
+}  // namespace fishproj

@@ -1,0 +1,14 @@
+// fishproj — wide-angle camera geometry. BSD-3-Clause.
+/// \file
+/// Everything in fishproj's core (Eigen only). The Ceres-based calibration (fishproj/calib/),
+/// the file readers (fishproj/io/) and the OpenCV interop (fishproj/interop/) have their own
+/// dependencies and are included on their own.
+#pragma once
+
+#include "fishproj/camera/any_camera.hpp"
+#include "fishproj/camera/central_cylindrical.hpp"
+#include "fishproj/camera/double_sphere.hpp"
+#include "fishproj/camera/equidistant.hpp"
+#include "fishproj/camera/equidistant_cylindrical.hpp"
+#include "fishproj/camera/kannala_brandt4.hpp"
+#include "fishproj/camera/pinhole.hpp"

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Sets up, builds fishproj (warnings as errors) and runs the whole test suite.
+#   bash scripts/test.sh             # build/ , Release
+#   bash scripts/test.sh --sanitize  # build-asan/ , AddressSanitizer + UndefinedBehaviorSanitizer
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+build=build
+args=(-DCMAKE_BUILD_TYPE=Release -DFISHPROJ_WERROR=ON -DFISHPROJ_BUILD_BENCHMARKS=ON)
+if [ "${1:-}" = "--sanitize" ]; then
+  build=build-asan
+  args=(-DCMAKE_BUILD_TYPE=RelWithDebInfo -DFISHPROJ_WERROR=ON -DFISHPROJ_SANITIZE=ON
+        -DFISHPROJ_BUILD_BENCHMARKS=OFF)
+  export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+  export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+fi
+jobs=$(nproc)
+cmake -S . -B "$build" "${args[@]}"
+cmake --build "$build" -j "$jobs"
+ctest --test-dir "$build" -j "$jobs" --output-on-failure

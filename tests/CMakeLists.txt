@@ -1,0 +1,40 @@
+# fishproj's tests: every tests/test_*.cpp is one GoogleTest executable, linked against the
+# core and every optional layer (the tests exercise them all).
+find_package(GTest REQUIRED)
+find_package(Ceres 2.0 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+include(GoogleTest)
+
+file(GLOB FISHPROJ_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+foreach(src IN LISTS FISHPROJ_TEST_SOURCES)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                             ${PROJECT_SOURCE_DIR}/examples/common)
+  target_include_directories(${name} SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(${name} PRIVATE fishproj::fishproj fishproj_dev_flags GTest::gtest_main
+                                        Ceres::ceres ${OpenCV_LIBS})
+  if(TARGET fishproj::io)
+    target_link_libraries(${name} PRIVATE fishproj::io)
+  endif()
+  target_compile_definitions(${name} PRIVATE
+    FISHPROJ_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    FISHPROJ_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/output")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
+endforeach()
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/output)
+
+# Consumer tests: a project that uses an installed fishproj through find_package, and one that
+# pulls the source tree in with add_subdirectory. Each configures, builds and runs a tiny app.
+set(_consumer_common
+  -DFISHPROJ_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+  -DCONSUMER_BINARY_ROOT=${CMAKE_CURRENT_BINARY_DIR}/consumer
+  -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+  -DCMAKE_GENERATOR=${CMAKE_GENERATOR})
+add_test(NAME consumer.find_package
+  COMMAND ${CMAKE_COMMAND} ${_consumer_common} -DMODE=find_package
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+add_test(NAME consumer.add_subdirectory
+  COMMAND ${CMAKE_COMMAND} ${_consumer_common} -DMODE=add_subdirectory
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 600)

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.16)
+project(fishproj_find_package_consumer LANGUAGES CXX)
+find_package(fishproj CONFIG REQUIRED)
+add_executable(consumer_app ../consumer_app.cpp)
+target_link_libraries(consumer_app PRIVATE fishproj::fishproj)
