@@ -12,3 +12,5 @@
 #include "fishproj/camera/equidistant_cylindrical.hpp"
 #include "fishproj/camera/kannala_brandt4.hpp"
 #include "fishproj/camera/pinhole.hpp"
+#include "fishproj/geometry/look_at.hpp"
+#include "fishproj/warp/crop_camera.hpp"

@@ -1,0 +1,80 @@
+// fishproj — wide-angle camera geometry. BSD-3-Clause.
+/// \file
+/// Rotations of virtual cameras: a roll-free look-at, and the angle between two rays.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "fishproj/camera/common.hpp"
+
+namespace fishproj {
+
+/// The image-up direction of a camera in its own frame (x right, y down, z forward).
+template <class T>
+Eigen::Matrix<T, 3, 1> image_up() {
+  return Eigen::Matrix<T, 3, 1>(T(0), T(-1), T(0));
+}
+
+/// \brief Rotation `R_virt_cam` of a virtual camera that looks along `forward` with no roll.
+///
+/// The rows of the result are the virtual camera's axes expressed in the input camera's frame:
+/// \f$z' = \hat f\f$, \f$x' = \widehat{z' \times u}\f$, \f$y' = z' \times x'\f$, where \f$u\f$ is
+/// `up` (the direction that should point up in the virtual image, by default the input camera's
+/// image-up (0, -1, 0); pass `R_cam_world * world_up` to keep the world's vertical upright).
+/// So `p_virt = R * p_cam`, the optical axis of the virtual camera is `forward`, and `up`
+/// projects onto the virtual image's upward (-y) half-plane.
+///
+/// Fallback when `forward` is (anti)parallel to `up` (within sqrt(eps) in sine), where no
+/// roll-free choice exists: `up` is replaced by the input camera's optical axis, pointing so
+/// that the result is the limit of looking ever closer to `up` from the optical axis (looking up
+/// at the zenith from a level camera: the virtual image's top points away from the original
+/// view); if the optical axis is itself parallel to `up`, the camera's y axis is used.
+///
+/// \pre `forward` and `up` are finite and non-zero (otherwise the result contains NaN);
+///      check with is_rotation() where that is not known.
+template <class T>
+Eigen::Matrix<T, 3, 3> look_at(const Eigen::Matrix<T, 3, 1>& forward,
+                               const Eigen::Matrix<T, 3, 1>& up = image_up<T>()) {
+  using std::abs;
+  using std::sqrt;
+  const Eigen::Matrix<T, 3, 1> z = forward.normalized();
+  Eigen::Matrix<T, 3, 1> u = up.normalized();
+  const T threshold = sqrt(detail::epsilon<T>());
+  if (z.cross(u).norm() < threshold) {
+    // Looking along +up: the view's top should be the camera's -z (away from where it looked
+    // before); along -up: +z. Same sign rule with the y axis as a last resort.
+    const T sign = z.dot(u) > T(0) ? T(-1) : T(1);
+    const Eigen::Matrix<T, 3, 1> axis_z(T(0), T(0), T(1)), axis_y(T(0), T(1), T(0));
+    u = z.cross(axis_z).norm() >= threshold ? Eigen::Matrix<T, 3, 1>(sign * axis_z)
+                                            : Eigen::Matrix<T, 3, 1>(sign * axis_y);
+  }
+  const Eigen::Matrix<T, 3, 1> x = z.cross(u).normalized();
+  const Eigen::Matrix<T, 3, 1> y = z.cross(x);
+  Eigen::Matrix<T, 3, 3> R;
+  R.row(0) = x.transpose();
+  R.row(1) = y.transpose();
+  R.row(2) = z.transpose();
+  return R;
+}
+
+/// True when R is a proper rotation to within `tolerance` (orthonormal, determinant +1, finite).
+template <class T>
+bool is_rotation(const Eigen::Matrix<T, 3, 3>& R, T tolerance = T(1e-5)) {
+  using std::abs;
+  return detail::all_finite(R) &&
+         (R * R.transpose() - Eigen::Matrix<T, 3, 3>::Identity()).cwiseAbs().maxCoeff() <=
+             tolerance &&
+         abs(R.determinant() - T(1)) <= tolerance;
+}
+
+/// The angle between two non-zero vectors in radians, in [0, pi]: atan2(|a x b|, a . b), which
+/// is accurate for nearly (anti)parallel vectors where acos(a . b) is not.
+template <class T>
+T angle_between(const Eigen::Matrix<T, 3, 1>& a, const Eigen::Matrix<T, 3, 1>& b) {
+  using std::atan2;
+  return atan2(a.cross(b).norm(), a.dot(b));
+}
+
+}  // namespace fishproj
