@@ -13,7 +13,8 @@ namespace {
 
 /// Walks along the image's +x axis from the principal point and returns the largest angle off
 /// the optical axis (degrees) that still unprojects validly, the full field of view being
-/// twice that; and the worst round-trip error |project(unproject(uv)) - uv| in pixels on the way.
+/// twice that (walking out to max_radius_px, so a pinhole shows just under 180 deg); and the
+/// worst round-trip error |project(unproject(uv)) - uv| in pixels on the way.
 template <class Camera>
 void report(const char* label, const Camera& camera, double max_radius_px) {
   const auto& k = camera.params();
@@ -28,7 +29,7 @@ void report(const char* label, const Camera& camera, double max_radius_px) {
     max_angle = std::acos(std::clamp(ray.z(), -1.0, 1.0)) * 180.0 / M_PI;
     worst = std::max(worst, (back - uv).norm());
   }
-  std::printf("  %-22s field of view %7.2f deg   round trip max error %.2e px\n", label,
+  std::printf("  %-22s model domain %7.2f deg   round trip max error %.2e px\n", label,
               2 * max_angle, worst);
 }
 
@@ -49,6 +50,17 @@ int main(int argc, char** argv) {
                 lens.name, lens.width, lens.height, lens.ds[0], lens.ds[1], lens.ds[2], lens.ds[3],
                 lens.ds[4], lens.ds[5]);
     report("double sphere (lens)", ds, far);
+    // What the sensor actually sees: the angle off the axis at the image's corners and edges.
+    const auto angle_at = [&](double u, double v) {
+      Eigen::Vector3d ray;
+      if (!ds.unproject(Eigen::Vector2d(u, v), ray)) return -1.0;
+      return std::acos(std::clamp(ray.z(), -1.0, 1.0)) * 180.0 / M_PI;
+    };
+    const double right = lens.width - 0.5, bottom = lens.height - 0.5;
+    std::printf("  sensor: horizontal %.2f deg, vertical %.2f deg, diagonal %.2f deg\n",
+                angle_at(-0.5, k[3]) + angle_at(right, k[3]),
+                angle_at(k[2], -0.5) + angle_at(k[2], bottom),
+                angle_at(-0.5, -0.5) + angle_at(right, bottom));
     report("pinhole", fishproj::Pinhole<double>(k), far);
     report("equidistant", fishproj::Equidistant<double>(k), far);
     report("central cylindrical", fishproj::CentralCylindrical<double>(k), far);
