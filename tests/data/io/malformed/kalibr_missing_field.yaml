@@ -1,0 +1,5 @@
+cam0:
+  camera_model: ds
+  distortion_coeffs: []
+  distortion_model: none
+  intrinsics: [-0.172, 0.593, 158.28, 158.27, 254.96, 256.88]

@@ -1,0 +1,184 @@
+// Malformed calibration files: one fixture per kind of damage (missing field, wrong type, wrong
+// count, out-of-range value, truncated file, unknown or unsupported model) for each format, and
+// paths that are not files. Each must give a FileError naming the file, the field and the
+// problem, from the format's own reader and from the detecting one alike.
+#include <gtest/gtest.h>
+
+#include <fishproj/io/formats.hpp>
+#include <functional>
+#include <string>
+
+namespace fio = fishproj::io;
+
+namespace {
+
+const std::string kData = FISHPROJ_TEST_DATA_DIR "/io/";
+
+struct Malformed {
+  const char* file;     // under tests/data/io/malformed/
+  const char* field;    // expected in FileError::field()
+  const char* problem;  // expected in FileError::problem()
+};
+
+std::ostream& operator<<(std::ostream& os, const Malformed& m) { return os << m.file; }
+
+/// Runs `read` and checks the FileError it must throw.
+void expect_error(const std::function<void()>& read, const std::string& file,
+                  const std::string& field, const std::string& problem) {
+  try {
+    read();
+    ADD_FAILURE() << file << " was read without an error";
+  } catch (const fio::FileError& e) {
+    EXPECT_EQ(e.file(), file);
+    EXPECT_NE(e.field().find(field), std::string::npos) << e.what();
+    EXPECT_NE(e.problem().find(problem), std::string::npos) << e.what();
+    const std::string what = e.what();
+    EXPECT_EQ(what.find(file), 0u) << what;
+    EXPECT_NE(what.find(e.field()), std::string::npos) << what;
+  }
+}
+
+class MalformedFile : public testing::TestWithParam<Malformed> {};
+
+}  // namespace
+
+TEST_P(MalformedFile, ClearErrorNamingFileFieldAndProblem) {
+  const Malformed& m = GetParam();
+  const std::string path = kData + "malformed/" + m.file;
+  expect_error([&] { fio::read_calibration(path); }, path, m.field, m.problem);
+  const std::string name = m.file;
+  if (name.rfind("kalibr", 0) == 0) {
+    expect_error([&] { fio::read_kalibr(path); }, path, m.field, m.problem);
+  } else if (name.rfind("basalt", 0) == 0) {
+    expect_error([&] { fio::read_basalt(path); }, path, m.field, m.problem);
+  } else {
+    expect_error([&] { fio::read_opencv_fisheye(path); }, path, m.field, m.problem);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Fixtures, MalformedFile,
+    testing::Values(
+        Malformed{"kalibr_missing_field.yaml", "cam0.resolution", "missing"},
+        Malformed{"kalibr_wrong_type.yaml", "cam0.intrinsics[3]", "expected a number, got 'fx'"},
+        Malformed{"kalibr_wrong_count.yaml", "cam0.intrinsics", "expected 6 numbers, got 5"},
+        Malformed{"kalibr_out_of_range.yaml", "cam0.intrinsics[1]",
+                  "alpha 1.593 is out of range [0, 1]"},
+        Malformed{"kalibr_truncated.yaml", "line 5", "truncated"},
+        Malformed{"kalibr_unknown_model.yaml", "cam0.camera_model",
+                  "unknown camera model 'fisheye624'"},
+        Malformed{"kalibr_unsupported_model.yaml", "cam0.camera_model", "'eucm' is not supported"},
+        Malformed{"basalt_missing_field.json", "value0.intrinsics[0].intrinsics.alpha", "missing"},
+        Malformed{"basalt_wrong_type.json", "value0.resolution[0][0]",
+                  "expected an integer, got the string \"512\""},
+        Malformed{"basalt_wrong_count.json", "value0.resolution", "expected 1 element, got 2"},
+        Malformed{"basalt_out_of_range.json", "value0.intrinsics[0].intrinsics.fx",
+                  "fx -158.28 is not positive"},
+        Malformed{"basalt_truncated.json", "line 3", "truncated"},
+        Malformed{"basalt_unknown_model.json", "value0.intrinsics[0].camera_type",
+                  "unknown camera type 'fisheye624'"},
+        Malformed{"opencv_missing_field.yaml", "D", "missing"},
+        Malformed{"opencv_wrong_count.yaml", "distortion_coefficients.data", "5 coefficients"},
+        Malformed{"opencv_out_of_range.yaml", "K.data[1]", "skew 2.5 is not supported"},
+        Malformed{"opencv_truncated.yaml", "line 10", "truncated"}));
+
+TEST(NotAFile, DirectoryMissingOrEmpty) {
+  const std::string dir = kData + "malformed";
+  expect_error([&] { fio::read_calibration(dir); }, dir, "", "is a directory");
+  expect_error([&] { fio::read_kalibr(dir); }, dir, "", "is a directory");
+  const std::string missing = kData + "no_such_calibration.yaml";
+  expect_error([&] { fio::read_basalt(missing); }, missing, "", "no such file");
+  expect_error([&] { fio::read_calibration(missing); }, missing, "", "no such file");
+  const std::string empty = kData + "malformed/empty.yaml";
+  expect_error([&] { fio::read_calibration(empty); }, empty, "", "is empty");
+}
+
+// Damage that needs no fixture of its own: variations of a valid camera given as text.
+TEST(MalformedText, KalibrStructure) {
+  const std::string cam =
+      "  camera_model: pinhole\n  distortion_model: none\n  distortion_coeffs: []\n"
+      "  intrinsics: [300, 300, 320, 240]\n  resolution: [640, 480]\n";
+  const auto kalibr = [](const std::string& text) {
+    return [text] { fio::parse_kalibr(text, "c.yaml"); };
+  };
+  expect_error(kalibr("cam0:\n" + cam + "cam2:\n" + cam), "c.yaml", "cam2", "without a gap");
+  expect_error(kalibr("cam0:\n" + cam + "  resolution: [1, 1]\n"), "c.yaml", "cam0.resolution",
+               "given 2 times");
+  expect_error(kalibr("- 1\n- 2\n"), "c.yaml", "", "expected a map of cameras");
+  expect_error(kalibr("cams: 1\n"), "c.yaml", "", "no camera");
+  expect_error(kalibr("cam0: [1, 2]\n"), "c.yaml", "cam0", "expected a map");
+  expect_error(
+      kalibr("cam0:\n" + cam.substr(0, cam.find("  resolution")) + "  resolution: [640, 480.5]\n"),
+      "c.yaml", "cam0.resolution[1]", "expected an integer, got '480.5'");
+  expect_error(
+      kalibr("cam0:\n" + cam.substr(0, cam.find("  resolution")) + "  resolution: [640, 0]\n"),
+      "c.yaml", "cam0.resolution", "is not an image size");
+  expect_error(kalibr("cam0:\n  camera_model: pinhole\n  distortion_model: none\n"
+                      "  intrinsics: [300, .nan, 320, 240]\n  resolution: [640, 480]\n"),
+               "c.yaml", "cam0.intrinsics[1]", "is not finite");
+  expect_error(kalibr("cam0:\n  camera_model: pinhole\n  distortion_model: none\n"
+                      "  intrinsics: [300, '300', 320, 240]\n  resolution: [640, 480]\n"),
+               "c.yaml", "cam0.intrinsics[1]", "quoted string");
+  expect_error(kalibr("cam0:\n  camera_model: pinhole\n  distortion_model: radtan\n"
+                      "  distortion_coeffs: [0.1, 0.01, 0, 0]\n"
+                      "  intrinsics: [300, 300, 320, 240]\n  resolution: [640, 480]\n"),
+               "c.yaml", "cam0.distortion_model", "'radtan' with camera_model 'pinhole'");
+  expect_error(kalibr("cam0:\n  camera_model: pinhole\n  distortion_model: equidistant\n"
+                      "  distortion_coeffs: [0.1, 0.01, 0]\n"
+                      "  intrinsics: [300, 300, 320, 240]\n  resolution: [640, 480]\n"),
+               "c.yaml", "cam0.distortion_coeffs", "expected 4 numbers, got 3");
+  expect_error(kalibr("cam0:\n  camera_model: pinhole\n  distortion_model: equidistant\n"
+                      "  distortion_coeffs: [0.1, .inf, 0, 0]\n"
+                      "  intrinsics: [300, 300, 320, 240]\n  resolution: [640, 480]\n"),
+               "c.yaml", "cam0.distortion_coeffs[1]", "is not finite");
+}
+
+TEST(MalformedText, KalibrPoses) {
+  const std::string cam =
+      "  camera_model: pinhole\n  distortion_model: none\n  distortion_coeffs: []\n"
+      "  intrinsics: [300, 300, 320, 240]\n  resolution: [640, 480]\n";
+  const std::string identity =
+      "  T_cam_imu: [[1, 0, 0, 0.1], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n";
+  const std::string scaled =
+      "  T_cam_imu: [[2, 0, 0, 0.1], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n";
+  const std::string short_row =
+      "  T_cam_imu: [[1, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]\n";
+  const auto kalibr = [](const std::string& text) {
+    return [text] { fio::parse_kalibr(text, "c.yaml"); };
+  };
+  EXPECT_NO_THROW(fio::parse_kalibr("cam0:\n" + cam + identity + "cam1:\n" + cam + identity));
+  expect_error(kalibr("cam0:\n" + cam + identity + "cam1:\n" + cam), "c.yaml", "cam1.T_cam_imu",
+               "missing (other cameras have it)");
+  expect_error(kalibr("cam0:\n" + cam + scaled), "c.yaml", "cam0.T_cam_imu",
+               "not a rigid transform");
+  expect_error(kalibr("cam0:\n" + cam + short_row), "c.yaml", "cam0.T_cam_imu[0]",
+               "expected 4 numbers, got 3");
+}
+
+TEST(MalformedText, BasaltStructure) {
+  const auto basalt = [](const std::string& body) {
+    return [body] { fio::parse_basalt("{\"value0\": {" + body + "}}", "b.json"); };
+  };
+  const std::string ds =
+      R"("intrinsics": [{"camera_type": "ds", "intrinsics": {"fx": 300, "fy": 300, "cx": 320,
+         "cy": 240, "xi": 0.1, "alpha": 0.6)";
+  const std::string res = R"("resolution": [[640, 480]])";
+  EXPECT_NO_THROW(basalt(ds + "}}], " + res)());
+  expect_error(basalt(ds + R"(, "k1": 0.1}}], )" + res), "b.json",
+               "value0.intrinsics[0].intrinsics.k1", "not a parameter of camera type 'ds'");
+  expect_error(basalt(ds + "}}]"), "b.json", "value0.resolution", "missing");
+  expect_error(basalt(R"("intrinsics": [], )" + res), "b.json", "value0.intrinsics", "no camera");
+  expect_error(basalt(R"("intrinsics": [{"camera_type": "eucm", "intrinsics": {}}], )" + res),
+               "b.json", "value0.intrinsics[0].camera_type", "'eucm' is not supported");
+  expect_error(basalt(R"("intrinsics": {"camera_type": "ds"}, )" + res), "b.json",
+               "value0.intrinsics", "expected an array, got object");
+  expect_error(basalt(ds + "}}], " + res + R"(, "T_imu_cam": [{"px": 0, "py": 0, "pz": 0,
+                       "qx": 0, "qy": 0, "qz": 0, "qw": 2}])"),
+               "b.json", "value0.T_imu_cam[0]", "has norm 2");
+  expect_error(basalt(ds + "}}], " + res + R"(, "T_imu_cam": [])"), "b.json", "value0.T_imu_cam",
+               "expected 1 element, got 0");
+  expect_error(basalt(ds.substr(0, ds.find("0.6")) + "true}}], " + res), "b.json",
+               "value0.intrinsics[0].intrinsics.alpha", "expected a number, got boolean true");
+  expect_error([] { fio::parse_basalt("[1, 2]", "b.json"); }, "b.json", "",
+               "expected an object with \"value0\"");
+}
