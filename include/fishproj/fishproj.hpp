@@ -6,6 +6,7 @@
 #pragma once
 
 #include "fishproj/camera/any_camera.hpp"
+#include "fishproj/camera/batch.hpp"
 #include "fishproj/camera/central_cylindrical.hpp"
 #include "fishproj/camera/double_sphere.hpp"
 #include "fishproj/camera/equidistant.hpp"

@@ -1,0 +1,187 @@
+// fishproj — wide-angle camera geometry. BSD-3-Clause.
+/// \file
+/// Branch-free SIMD kernels of the equidistant and Kannala-Brandt (KB4) models, with the
+/// interface and the conventions of batch_kernels.hpp.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "fishproj/camera/common.hpp"
+#include "fishproj/camera/detail/batch_kernels.hpp"
+#include "fishproj/camera/detail/simd_math.hpp"
+#include "fishproj/camera/detail/simd_pack.hpp"
+#include "fishproj/camera/equidistant.hpp"
+#include "fishproj/camera/kannala_brandt4.hpp"
+
+namespace fishproj::detail::simd {
+
+/// theta / rho and (d(theta / rho) / dx) / x for theta = atan2(rho, z), with the on-axis
+/// series of the equidistant and KB4 models (equidistant.hpp) where (rho / z)^2 < sqrt(eps).
+template <class T, bool kWithH>
+inline void theta_over_rho(const Pack<T>& rho2, const Pack<T>& z, const Pack<T>& z2,
+                           const Pack<T>& d2, Pack<T>& g, Pack<T>& h) {
+  using P = Pack<T>;
+  const Mask<T> series = (z > P(T(0))) & (rho2 < P(series_threshold_sq<T>()) * z2);
+  const P t = rho2 / z2;
+  const P z_inv = T(1) / z;
+  const P g_series = z_inv * (T(1) + t * (P(T(-1) / T(3)) + t / T(5)));
+  const P rho = sqrt(rho2);
+  const P theta = atan2(rho, z);
+  const P g_closed = theta / rho;
+  g = select(series, g_series, g_closed);
+  if constexpr (kWithH) {
+    const P h_series = z_inv * z_inv * z_inv * (P(T(-2) / T(3)) + t * T(4) / T(5));
+    const P h_closed = (z / d2 - g_closed) / rho2;
+    h = select(series, h_series, h_closed);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+template <class T>
+struct Kernel<Equidistant<T>> {
+  using P = Pack<T>;
+  Intrinsics<T> k;
+
+  explicit Kernel(const Equidistant<T>& model) : k(model) {}
+
+  template <bool kJac>
+  Mask<T> project(const P (&point)[3], P (&uv)[2], P* j) const {
+    const P &x = point[0], &y = point[1], &z = point[2];
+    const P xx = x * x, yy = y * y;
+    const P rho2 = xx + yy;
+    const P z2 = z * z;
+    const P d2 = rho2 + z2;
+    P g, h;
+    theta_over_rho<T, kJac>(rho2, z, z2, d2, g, h);
+    const P mx = g * x, my = g * y;
+    k.pixel(mx, my, uv);
+    if constexpr (kJac) {
+      const P dg_dz = T(-1) / d2;
+      const P xyh = x * y * h;
+      k.d_uv_d_point(g + x * x * h, xyh, x * dg_dz, xyh, g + y * y * h, y * dg_dz, j);
+    }
+    return all_finite(x, y, z) & ((rho2 > P(T(0))) | (z > P(T(0))));
+  }
+
+  template <bool kJac>
+  Mask<T> unproject(const P (&uv)[2], P (&ray)[3], P* j) const {
+    P mx, my;
+    k.normalized(uv, mx, my);
+    const P mxx = mx * mx, myy = my * my;
+    const P t = mxx + myy;  // theta^2
+    const Mask<T> series = t < P(series_threshold_sq<T>());
+    const P theta = sqrt(t);
+    P sin_theta, cos_theta;
+    sincos(theta, sin_theta, cos_theta);
+    const P s_closed = sin_theta / theta;
+    const P s = select(series, T(1) + t * (P(T(-1) / T(6)) + t / T(120)), s_closed);
+    const P c = select(series, T(1) + t * (P(T(-1) / T(2)) + t / T(24)), cos_theta);
+    ray[0] = s * mx;
+    ray[1] = s * my;
+    ray[2] = c;
+    if constexpr (kJac) {
+      const P kk = select(series, P(T(-1) / T(3)) + t / T(30), (cos_theta - s_closed) / t);
+      const P kxy = kk * mx * my;
+      k.d_ray_d_uv(s + kk * mx * mx, kxy, kxy, s + kk * my * my, -s * mx, -s * my, j);
+    }
+    const T pi = T(EIGEN_PI);
+    return isfinite(t) & (t < P(pi * pi));
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+
+template <class T>
+struct Kernel<KannalaBrandt4<T>> {
+  using P = Pack<T>;
+  static constexpr int kNewtonSteps = KannalaBrandt4<T>::kNewtonSteps;
+  Intrinsics<T> k;
+  T k1, k2, k3, k4, two_k2, three_k3, residual_tol, s_series, k_series;
+
+  explicit Kernel(const KannalaBrandt4<T>& model)
+      : k(model),
+        k1(model.params()[4]),
+        k2(model.params()[5]),
+        k3(model.params()[6]),
+        k4(model.params()[7]),
+        two_k2(T(2) * k2),
+        three_k3(T(3) * k3),
+        residual_tol(T(64) * epsilon<T>()),
+        s_series(T(1) / T(6) + k1),
+        k_series(-(T(1) / T(3) + T(2) * k1)) {}
+
+  /// P(t) = 1 + k1 t + k2 t^2 + k3 t^3 + k4 t^4 and dP/dt, as KannalaBrandt4.
+  P poly(const P& t) const { return T(1) + t * (P(k1) + t * (P(k2) + t * (P(k3) + t * P(k4)))); }
+  P poly_dt(const P& t) const {
+    return P(k1) + t * (P(two_k2) + t * (P(three_k3) + t * T(4) * P(k4)));
+  }
+
+  template <bool kJac>
+  Mask<T> project(const P (&point)[3], P (&uv)[2], P* j) const {
+    const P &x = point[0], &y = point[1], &z = point[2];
+    const P xx = x * x, yy = y * y;
+    const P rho2 = xx + yy;
+    const P z2 = z * z;
+    const P d2 = rho2 + z2;
+    P g, h;
+    theta_over_rho<T, kJac>(rho2, z, z2, d2, g, h);
+    const P theta2 = g * g * rho2;
+    const P p = poly(theta2);
+    const P big_g = g * p;  // theta_d / rho
+    const P mx = big_g * x, my = big_g * y;
+    k.pixel(mx, my, uv);
+    if constexpr (kJac) {
+      const P dp = poly_dt(theta2);
+      const P big_h = h * p + g * dp * T(2) * g * z / d2;
+      const P dg_dz = -p / d2 - g * dp * T(2) * g * rho2 / d2;
+      const P xyh = x * y * big_h;
+      k.d_uv_d_point(big_g + x * x * big_h, xyh, x * dg_dz, xyh, big_g + y * y * big_h, y * dg_dz,
+                     j);
+    }
+    return all_finite(x, y, z) & ((rho2 > P(T(0))) | (z > P(T(0))));
+  }
+
+  template <bool kJac>
+  Mask<T> unproject(const P (&uv)[2], P (&ray)[3], P* j) const {
+    P mx, my;
+    k.normalized(uv, mx, my);
+    const P mxx = mx * mx, myy = my * my;
+    const P td2 = mxx + myy;  // theta_d^2
+    const Mask<T> series = td2 < P(series_threshold_sq<T>());
+
+    // Newton's iteration for theta_d(theta) = theta_d, as KannalaBrandt4::unproject.
+    const P theta_d = sqrt(td2);
+    P theta = theta_d;
+    for (int i = 0; i < kNewtonSteps; ++i) {
+      const P t = theta * theta;
+      const P pt = poly(t);
+      const P f = theta * pt - theta_d;
+      const P df = pt + T(2) * t * poly_dt(t);
+      theta = theta - f / df;
+    }
+    const P t = theta * theta;
+    const P pt = poly(t);
+    const P df = pt + T(2) * t * poly_dt(t);
+    const P residual = theta * pt - theta_d;
+    const Mask<T> converged = (df > P(T(0))) & (theta >= P(T(0))) & (theta < P(T(EIGEN_PI))) &
+                              (abs(residual) <= P(residual_tol) * (T(1) + theta_d));
+    P st, ct;
+    sincos(theta, st, ct);
+    const P dtheta_dtd = T(1) / df;
+    const P s = select(series, T(1) - P(s_series) * td2, st / theta_d);
+    const P c = select(series, T(1) - td2 / T(2), ct);
+    ray[0] = s * mx;
+    ray[1] = s * my;
+    ray[2] = c;
+    if constexpr (kJac) {
+      const P kk = select(series, P(k_series), (ct * dtheta_dtd * theta_d - st) / (td2 * theta_d));
+      const P l = select(series, P(T(-1)), -st * dtheta_dtd / theta_d);
+      const P kxy = kk * mx * my;
+      k.d_ray_d_uv(s + kk * mx * mx, kxy, kxy, s + kk * my * my, l * mx, l * my, j);
+    }
+    return isfinite(td2) & (series | converged);
+  }
+};
+
+}  // namespace fishproj::detail::simd
