@@ -219,7 +219,7 @@ inline std::string format_basalt(const std::vector<CameraCalibration>& cameras,
     const CameraCalibration& c = cameras[i];
     const std::string path = "value0.intrinsics[" + std::to_string(i) + "]";
     if (const auto bad = detail::find_bad_param(c.camera)) {
-      throw FileError(file, path, detail::param_names(c.model())[bad->first] + " " + bad->second);
+      throw FileError(file, path, param_names(c.model())[bad->first] + " " + bad->second);
     }
     detail::check_resolution(file, "value0.resolution[" + std::to_string(i) + "]", c.width,
                              c.height);
@@ -229,7 +229,7 @@ inline std::string format_basalt(const std::vector<CameraCalibration>& cameras,
       throw FileError(file, path + ".camera_type",
                       "fishproj model '" + std::string(c.model()) + "' has no basalt equivalent");
     }
-    const std::vector<std::string> names = detail::param_names(detail::basalt_type(type)->first);
+    const std::vector<std::string> names = param_names(detail::basalt_type(type)->first);
     const Eigen::VectorXd p = c.camera.params();
     Json values = Json::object();
     for (std::size_t j = 0; j < names.size(); ++j) {

@@ -65,6 +65,17 @@ struct CameraCalibration {
   std::string_view model() const { return camera.name(); }
 };
 
+/// The names of a model's parameters in fishproj's storage order (the names basalt uses).
+inline std::vector<std::string> param_names(std::string_view model) {
+  std::vector<std::string> names = {"fx", "fy", "cx", "cy"};
+  if (model == DoubleSphere<double>::kName) {
+    names.insert(names.end(), {"xi", "alpha"});
+  } else if (model == KannalaBrandt4<double>::kName) {
+    names.insert(names.end(), {"k1", "k2", "k3", "k4"});
+  }
+  return names;
+}
+
 namespace detail {
 
 /// The shortest text that reads back to exactly `x`, in a form YAML 1.1 readers (PyYAML,
@@ -78,17 +89,6 @@ inline std::string format_double(double x) {
     s.insert(e == std::string::npos ? s.size() : e, ".0");
   }
   return s;
-}
-
-/// The names of a model's parameters in fishproj's storage order.
-inline std::vector<std::string> param_names(std::string_view model) {
-  std::vector<std::string> names = {"fx", "fy", "cx", "cy"};
-  if (model == DoubleSphere<double>::kName) {
-    names.insert(names.end(), {"xi", "alpha"});
-  } else if (model == KannalaBrandt4<double>::kName) {
-    names.insert(names.end(), {"k1", "k2", "k3", "k4"});
-  }
-  return names;
 }
 
 /// The first parameter of `camera` that is out of its model's range, as (index in fishproj's

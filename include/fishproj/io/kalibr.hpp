@@ -220,7 +220,7 @@ inline std::string format_kalibr(const std::vector<CameraCalibration>& cameras,
     const CameraCalibration& c = cameras[i];
     const std::string label = "cam" + std::to_string(i);
     if (const auto bad = detail::find_bad_param(c.camera)) {
-      throw FileError(file, label, detail::param_names(c.model())[bad->first] + " " + bad->second);
+      throw FileError(file, label, param_names(c.model())[bad->first] + " " + bad->second);
     }
     detail::check_resolution(file, label + ".resolution", c.width, c.height);
     const Eigen::VectorXd p = c.camera.params();
