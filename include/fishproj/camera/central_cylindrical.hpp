@@ -107,10 +107,11 @@ bool CentralCylindrical<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::Ma
   ray(2) = cp * n;
 
   if (detail::wants(d_ray_d_uv) || detail::wants(d_ray_d_params)) {
-    const T n3h = n * n * n * h;
+    // d(h n)/dh = n - h^2 n^3 = n^3, written without the cancellation at large |h|.
+    const T n3 = n * n * n, n3h = n3 * h;
     Eigen::Matrix<T, 3, 2> d_ray_d_m;
     d_ray_d_m << cp * n, -sp * n3h,  //
-        T(0), n - h * n3h,           //
+        T(0), n3,                    //
         -sp * n, -cp * n3h;
     if (detail::wants(d_ray_d_uv))
       detail::assign(d_ray_d_uv, detail::d_ray_d_uv_from_m(params_, d_ray_d_m));

@@ -181,7 +181,9 @@ bool DoubleSphere<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBa
       const T dk_dalpha = dk_dmz * dmz_dalpha;
       Eigen::Matrix<T, 3, kNumParams> j;
       j.template leftCols<4>() = detail::d_ray_d_intrinsics(params_, m, d_ray_d_m);
-      j.col(4) << m[0] * dk_dxi, m[1] * dk_dxi, mz * dk_dxi - T(1);
+      // d(k mz - xi)/dxi = mz dk_dxi - 1 = -r2 (1 + xi mz / q) / den_k, without the
+      // cancellation near the centre.
+      j.col(4) << m[0] * dk_dxi, m[1] * dk_dxi, -r2 * (T(1) + xi * mz / q) / den_k;
       j.col(5) << m[0] * dk_dalpha, m[1] * dk_dalpha, mz * dk_dalpha + k * dmz_dalpha;
       detail::assign(d_ray_d_params, j);
     }

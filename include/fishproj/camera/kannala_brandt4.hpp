@@ -154,14 +154,21 @@ bool KannalaBrandt4<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::Matrix
   T s, c, k, l;
   Eigen::Matrix<T, 1, 4> ds_dk, dc_dk;
   if (td2 < detail::series_threshold_sq<T>()) {
-    // First order around the centre: theta = theta_d (1 - k1 theta_d^2) + O(theta_d^5);
-    // sqrt(td2) would give NaN derivatives at the centre.
-    s = T(1) - (T(1) / T(6) + params_[4]) * td2;
-    c = T(1) - td2 / T(2);
-    k = -(T(1) / T(3) + T(2) * params_[4]);
-    l = T(-1);
-    ds_dk << -td2, T(0), T(0), T(0);
-    dc_dk.setZero();
+    // Second order around the centre (sqrt(td2) would give NaN derivatives there), from the
+    // inverse series theta = theta_d (1 + a1 td2 + a2 td2^2 + O(td2^3)), a1 = -k1,
+    // a2 = 3 k1^2 - k2: S = 1 + s1 td2 + s2 td2^2, C = 1 - td2 / 2 + c2 td2^2, K = 2 dS/dtd2,
+    // L = 2 dC/dtd2. The first neglected terms are below one ulp of each output.
+    const T k1 = params_[4], k2 = params_[5];
+    const T a1 = -k1, a2 = T(3) * k1 * k1 - k2;
+    const T s1 = a1 - T(1) / T(6), s2 = a2 - a1 / T(2) + T(1) / T(120);
+    const T c2 = T(1) / T(24) - a1;
+    const T td4 = td2 * td2;
+    s = T(1) + td2 * (s1 + td2 * s2);
+    c = T(1) + td2 * (T(-0.5) + td2 * c2);
+    k = T(2) * s1 + T(4) * s2 * td2;
+    l = T(-1) + T(4) * c2 * td2;
+    ds_dk << -td2 + (T(0.5) + T(6) * k1) * td4, -td4, T(0), T(0);
+    dc_dk << td4, T(0), T(0), T(0);
   } else {
     const T theta_d = sqrt(td2);
     T theta = theta_d;

@@ -100,11 +100,12 @@ bool Pinhole<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBase<D2
   ray(2) = n;
 
   if (detail::wants(d_ray_d_uv) || detail::wants(d_ray_d_params)) {
-    // d(m, 1)/|(m, 1)| / dm = n [I; 0] - n^3 (m, 1) m^T.
+    // d(m, 1)/|(m, 1)| / dm = n [I; 0] - n^3 (m, 1) m^T, with n - n^3 mx^2 = n^3 (my^2 + 1)
+    // written without the cancellation that costs digits far off the axis.
     const T n3 = n * n * n;
     Eigen::Matrix<T, 3, 2> d_ray_d_m;
-    d_ray_d_m << n - n3 * m[0] * m[0], -n3 * m[0] * m[1],  //
-        -n3 * m[0] * m[1], n - n3 * m[1] * m[1],           //
+    d_ray_d_m << n3 * (m[1] * m[1] + T(1)), -n3 * m[0] * m[1],  //
+        -n3 * m[0] * m[1], n3 * (m[0] * m[0] + T(1)),           //
         -n3 * m[0], -n3 * m[1];
     if (detail::wants(d_ray_d_uv))
       detail::assign(d_ray_d_uv, detail::d_ray_d_uv_from_m(params_, d_ray_d_m));
