@@ -123,7 +123,7 @@ struct Kernel<Pinhole<T>> {
     if constexpr (kJac) {
       const P n3 = n * n * n;
       const P mxy = -n3 * mx * my;
-      k.d_ray_d_uv(n - n3 * mx * mx, mxy, mxy, n - n3 * my * my, -n3 * mx, -n3 * my, j);
+      k.d_ray_d_uv(n3 * (myy + T(1)), mxy, mxy, n3 * (mxx + T(1)), -n3 * mx, -n3 * my, j);
     }
     return isfinite(mx) & isfinite(my);
   }
@@ -254,8 +254,8 @@ struct Kernel<CentralCylindrical<T>> {
     ray[1] = h * n;
     ray[2] = cp * n;
     if constexpr (kJac) {
-      const P n3h = n * n * n * h;
-      k.d_ray_d_uv(cp * n, -sp * n3h, P(T(0)), n - h * n3h, -sp * n, -cp * n3h, j);
+      const P n3 = n * n * n, n3h = n3 * h;
+      k.d_ray_d_uv(cp * n, -sp * n3h, P(T(0)), n3, -sp * n, -cp * n3h, j);
     }
     return isfinite(phi) & isfinite(h) & (abs(phi) <= P(T(EIGEN_PI)));
   }

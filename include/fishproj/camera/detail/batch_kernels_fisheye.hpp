@@ -97,7 +97,10 @@ struct Kernel<KannalaBrandt4<T>> {
   using P = Pack<T>;
   static constexpr int kNewtonSteps = KannalaBrandt4<T>::kNewtonSteps;
   Intrinsics<T> k;
-  T k1, k2, k3, k4, two_k2, three_k3, residual_tol, s_series, k_series;
+  T k1, k2, k3, k4, two_k2, three_k3, residual_tol;
+  // The second-order series at the centre (KannalaBrandt4::unproject): S = 1 + s1 td2 +
+  // s2 td2^2, C = 1 - td2 / 2 + c2 td2^2, K = 2 s1 + 4 s2 td2, L = -1 + 4 c2 td2.
+  T s1, s2, c2, two_s1, four_s2, four_c2;
 
   explicit Kernel(const KannalaBrandt4<T>& model)
       : k(model),
@@ -108,8 +111,12 @@ struct Kernel<KannalaBrandt4<T>> {
         two_k2(T(2) * k2),
         three_k3(T(3) * k3),
         residual_tol(T(64) * epsilon<T>()),
-        s_series(T(1) / T(6) + k1),
-        k_series(-(T(1) / T(3) + T(2) * k1)) {}
+        s1(-k1 - T(1) / T(6)),
+        s2((T(3) * k1 * k1 - k2) - (-k1) / T(2) + T(1) / T(120)),
+        c2(T(1) / T(24) - (-k1)),
+        two_s1(T(2) * s1),
+        four_s2(T(4) * s2),
+        four_c2(T(4) * c2) {}
 
   /// P(t) = 1 + k1 t + k2 t^2 + k3 t^3 + k4 t^4 and dP/dt, as KannalaBrandt4.
   P poly(const P& t) const { return T(1) + t * (P(k1) + t * (P(k2) + t * (P(k3) + t * P(k4)))); }
@@ -169,14 +176,15 @@ struct Kernel<KannalaBrandt4<T>> {
     P st, ct;
     sincos(theta, st, ct);
     const P dtheta_dtd = T(1) / df;
-    const P s = select(series, T(1) - P(s_series) * td2, st / theta_d);
-    const P c = select(series, T(1) - td2 / T(2), ct);
+    const P s = select(series, T(1) + td2 * (P(s1) + td2 * P(s2)), st / theta_d);
+    const P c = select(series, T(1) + td2 * (P(T(-0.5)) + td2 * P(c2)), ct);
     ray[0] = s * mx;
     ray[1] = s * my;
     ray[2] = c;
     if constexpr (kJac) {
-      const P kk = select(series, P(k_series), (ct * dtheta_dtd * theta_d - st) / (td2 * theta_d));
-      const P l = select(series, P(T(-1)), -st * dtheta_dtd / theta_d);
+      const P kk = select(series, P(two_s1) + P(four_s2) * td2,
+                          (ct * dtheta_dtd * theta_d - st) / (td2 * theta_d));
+      const P l = select(series, T(-1) + P(four_c2) * td2, -st * dtheta_dtd / theta_d);
       const P kxy = kk * mx * my;
       k.d_ray_d_uv(s + kk * mx * mx, kxy, kxy, s + kk * my * my, l * mx, l * my, j);
     }
