@@ -14,4 +14,8 @@
 #include "fishproj/camera/kannala_brandt4.hpp"
 #include "fishproj/camera/pinhole.hpp"
 #include "fishproj/geometry/look_at.hpp"
+#include "fishproj/pose/absolute_pose.hpp"
+#include "fishproj/pose/extent.hpp"
+#include "fishproj/pose/hybrid.hpp"
+#include "fishproj/pose/metrics.hpp"
 #include "fishproj/warp/crop_camera.hpp"
