@@ -19,3 +19,6 @@
 #include "fishproj/pose/hybrid.hpp"
 #include "fishproj/pose/metrics.hpp"
 #include "fishproj/warp/crop_camera.hpp"
+#include "fishproj/warp/fused_warp.hpp"
+#include "fishproj/warp/image_view.hpp"
+#include "fishproj/warp/warp_map.hpp"

@@ -1,0 +1,410 @@
+// fishproj — wide-angle camera geometry. BSD-3-Clause.
+/// \file
+/// The per-pixel geometry of every warp, in one place: the exact backward mapping from crop
+/// pixels to input pixels (map_exact), and GridMapper, which evaluates it on a coarse grid and
+/// interpolates it inside the tiles where that is accurate enough.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <variant>
+#include <vector>
+
+#include "fishproj/camera/any_camera.hpp"
+#include "fishproj/camera/batch.hpp"
+
+namespace fishproj {
+
+/// The input-image coordinate written where a crop pixel has no valid mapping (either model
+/// invalid there). Far outside any image, so every sampler returns the border value there.
+inline constexpr float kInvalidCoordinate = -1.0e7f;
+
+/// How the warps evaluate the crop -> input mapping.
+enum class MapMode {
+  /// Exact mapping and its Jacobian on a coarse grid of tiles, interpolated inside each tile by
+  /// the bicubic Hermite patch of its corners (values, first derivatives, and the cross
+  /// derivative from differences of the first); each tile is checked against the exact mapping
+  /// at its centre, and tiles that fail the check (MapOptions::max_error_px) or touch an
+  /// invalid region are mapped exactly, pixel by pixel.
+  kInterpolated,
+  /// Every pixel mapped exactly (unproject, rotate, project).
+  kExact,
+};
+
+/// Options of the crop -> input mapping, shared by make_warp_map() and warp_crop().
+struct MapOptions {
+  MapMode mode = MapMode::kInterpolated;
+  /// Grid step in crop pixels (kInterpolated), >= 2; halved (down to 8) until every tile passes.
+  int tile = 32;
+  /// Largest accepted difference between patch and exact mapping at a tile's centre, in input
+  /// pixels. The centre is where a patch's error peaks for smooth mappings; 0.01 keeps the
+  /// measured error over whole crops under 0.05 px (tests/test_warp.cpp).
+  double max_error_px = 0.01;
+};
+
+namespace detail {
+
+/// \brief The exact backward mapping of n crop points (u[i], v[i]): unproject with `out`,
+/// rotate by `R_cam_crop`, project with `in`. Writes input pixels to (x[i], y[i]) (float or T), or
+/// kInvalidCoordinate and valid[i] = 0 where either model is invalid. With `jacobian`
+/// non-null, also d(x, y)/d(u, v) of point i as jacobian[4 i ..] = (dx/du, dx/dv, dy/du,
+/// dy/dv) (only where valid).
+///
+/// The one place where warps call the models, through the batch (SIMD) projections.
+template <class Out, class In, class T, class C>
+void map_exact(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop, const In& in, int n,
+               const T* u, const T* v, C* x, C* y, std::uint8_t* valid, T* jacobian = nullptr) {
+  if (n <= 0) return;
+  Points2<T> uv(2, n), uv_in(2, n);
+  Points3<T> rays(3, n), rays_cam(3, n);
+  ValidMask ok_out(n), ok_in(n);
+  for (int i = 0; i < n; ++i) uv.col(i) << u[i], v[i];
+  Points3<T> d_ray_d_uv;
+  Points2<T> d_uv_d_point;
+  if (jacobian == nullptr) {
+    unproject_points(out, uv, rays, ok_out);
+    rays_cam.noalias() = R_cam_crop.lazyProduct(rays);  // coefficient-wise: no GEMM
+    project_points(in, rays_cam, uv_in, ok_in);
+  } else {
+    unproject_points(out, uv, rays, ok_out, &d_ray_d_uv);
+    rays_cam.noalias() = R_cam_crop.lazyProduct(rays);  // coefficient-wise: no GEMM
+    project_points(in, rays_cam, uv_in, ok_in, &d_uv_d_point);
+  }
+  for (int i = 0; i < n; ++i) {
+    bool ok = ok_out[i] && ok_in[i] && all_finite(uv_in.col(i));
+    if (jacobian != nullptr) {
+      const Eigen::Matrix<T, 2, 2> J = d_uv_d_point.template middleCols<3>(3 * i) * R_cam_crop *
+                                       d_ray_d_uv.template middleCols<2>(2 * i);
+      ok = ok && all_finite(J);
+      Eigen::Map<Eigen::Matrix<T, 2, 2, Eigen::RowMajor>>(jacobian + 4 * i) = J;
+    }
+    x[i] = ok ? C(uv_in(0, i)) : C(kInvalidCoordinate);
+    y[i] = ok ? C(uv_in(1, i)) : C(kInvalidCoordinate);
+    valid[i] = ok ? 1 : 0;
+  }
+}
+
+/// \brief Crop -> input mapping of a `width` x `height` crop for one (output model, input
+/// model) pair, fixed at compile time so that the per-pixel loop has no dispatch.
+///
+/// Grid nodes sit at crop columns 0, tile, 2 tile, ..., width - 1 (and likewise for rows).
+/// row() returns the mapping of one crop row, at an optional sub-pixel offset (for
+/// supersampling); points beyond the outermost nodes are extrapolated from the edge tile.
+template <class Out, class In>
+class GridMapper {
+ public:
+  using T = typename Out::Scalar;
+
+  GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop, const In& in, int width,
+             int height, const MapOptions& options);
+
+  int width() const { return width_; }
+  int height() const { return height_; }
+  /// The share of tiles that are interpolated (1 = all, 0 in kExact mode).
+  double interpolated_share() const;
+
+  /// Input-image coordinates of crop points (u + du, v + dv), u = 0 .. width - 1, into x, y
+  /// (width floats each); valid (width bytes, may be null) gets 1 where the mapping is valid.
+  void row(int v, float* x, float* y, std::uint8_t* valid, T du = T(0), T dv = T(0)) const;
+
+  /// Input pixels per crop pixel at the crop centre: sqrt |det J| of the mapping's Jacobian;
+  /// 0 when the mapping is invalid there.
+  T scale_at_center() const;
+
+ private:
+  /// Per node: value, d/du, d/dv, d2/dudv of x and of y (input pixels, crop pixel units).
+  struct Node {
+    T f[2], fu[2], fv[2], fuv[2];
+  };
+  static std::vector<int> node_positions(int size, int step);
+  void exact_span(int u0, int u1, T v, T du, float* x, float* y, std::uint8_t* valid) const;
+  /// Evaluates the grid at this step and checks its tiles; false when a tile with valid
+  /// corners failed its check.
+  bool build(int step, double max_error_px);
+  void cross_derivatives();
+  bool check_tiles(double max_error_px);
+  /// The patch of tile (i, j) at local coordinates s, t in [0, 1] (beyond: extrapolation).
+  Eigen::Matrix<T, 2, 1> patch(int i, int j, T s, T t) const;
+  std::size_t node(int i, int j) const { return std::size_t(j) * nodes_u_.size() + i; }
+  std::size_t tile(int i, int j) const { return std::size_t(j) * (nodes_u_.size() - 1) + i; }
+
+  Out out_;
+  In in_;
+  Eigen::Matrix<T, 3, 3> R_cam_crop_;
+  int width_, height_;
+  bool exact_;
+  std::vector<int> nodes_u_, nodes_v_;
+  std::vector<Node> nodes_;
+  std::vector<std::uint8_t> node_valid_;
+  std::vector<std::uint8_t> tile_smooth_;  ///< per tile: 1 = interpolate, 0 = map exactly
+};
+
+/// Calls f(out_model, in_model) with the concrete model types of an AnyCamera output and an
+/// input of any camera type (AnyCamera or a model): the one std::visit per crop.
+template <class T, class InputCamera, class F>
+decltype(auto) visit_models(const AnyCamera<T>& out, const InputCamera& in, F&& f) {
+  return std::visit(
+      [&](const auto& out_model) -> decltype(auto) {
+        if constexpr (std::is_same_v<InputCamera, AnyCamera<typename InputCamera::Scalar>>) {
+          return std::visit(
+              [&](const auto& in_model) -> decltype(auto) { return f(out_model, in_model); },
+              in.variant());
+        } else {
+          return f(out_model, in);
+        }
+      },
+      out.variant());
+}
+
+/// Cubic Hermite basis on [0, 1]: value weights (h0, h1) and derivative weights (g0, g1).
+template <class T>
+struct Hermite {
+  T h0, h1, g0, g1;
+  explicit Hermite(T t) {
+    const T t2 = t * t, t3 = t2 * t;
+    h0 = T(2) * t3 - T(3) * t2 + T(1);
+    h1 = T(3) * t2 - T(2) * t3;
+    g0 = t3 - T(2) * t2 + t;
+    g1 = t3 - t2;
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+
+template <class Out, class In>
+std::vector<int> GridMapper<Out, In>::node_positions(int size, int step) {
+  std::vector<int> nodes;
+  for (int p = 0; p < size - 1; p += step) nodes.push_back(p);
+  nodes.push_back(std::max(size - 1, 1));  // a 1-pixel crop still gets a tile of width 1
+  return nodes;
+}
+
+template <class Out, class In>
+GridMapper<Out, In>::GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop,
+                                const In& in, int width, int height, const MapOptions& options)
+    : out_(out),
+      in_(in),
+      R_cam_crop_(R_cam_crop),
+      width_(width),
+      height_(height),
+      exact_(options.mode == MapMode::kExact) {
+  // Halve the step until every tile with valid corners passes its check (or the step is
+  // kMinStep): the patch error falls with the fourth power of the step.
+  constexpr int kMinStep = 8;
+  int step = std::max(options.tile, 2);
+  while (!build(step, options.max_error_px) && step > kMinStep) step = std::max(step / 2, kMinStep);
+}
+
+template <class Out, class In>
+bool GridMapper<Out, In>::build(int step, double max_error_px) {
+  nodes_u_ = node_positions(width_, step);
+  nodes_v_ = node_positions(height_, step);
+  const std::size_t nu = nodes_u_.size(), nv = nodes_v_.size();
+  tile_smooth_.assign((nu - 1) * (nv - 1), 0);
+  if (exact_) return true;
+  const std::size_t n = nu * nv;
+  std::vector<T> u(n), v(n), x(n), y(n), jacobian(4 * n);
+  node_valid_.resize(n);
+  for (std::size_t j = 0; j < nv; ++j) {
+    for (std::size_t i = 0; i < nu; ++i) {
+      u[node(int(i), int(j))] = T(nodes_u_[i]);
+      v[node(int(i), int(j))] = T(nodes_v_[j]);
+    }
+  }
+  map_exact(out_, R_cam_crop_, in_, int(n), u.data(), v.data(), x.data(), y.data(),
+            node_valid_.data(), jacobian.data());
+  nodes_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    Node& nd = nodes_[k];
+    nd.f[0] = x[k];
+    nd.f[1] = y[k];
+    nd.fu[0] = jacobian[4 * k];
+    nd.fv[0] = jacobian[4 * k + 1];
+    nd.fu[1] = jacobian[4 * k + 2];
+    nd.fv[1] = jacobian[4 * k + 3];
+  }
+  cross_derivatives();
+  return check_tiles(max_error_px);
+}
+
+template <class Out, class In>
+void GridMapper<Out, In>::cross_derivatives() {
+  // d2/dudv from differences of the exact first derivatives: the mean of d(fu)/dv and
+  // d(fv)/du, each central inside the grid and one-sided at its edges (0 where a neighbour is
+  // invalid: such a node's tiles are mapped exactly anyway).
+  const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
+  const auto diff = [&](int i0, int j0, int i1, int j1, bool of_fu, int c, T h) {
+    if (!node_valid_[node(i0, j0)] || !node_valid_[node(i1, j1)]) return T(0);
+    const Node& a = nodes_[node(i0, j0)];
+    const Node& b = nodes_[node(i1, j1)];
+    return of_fu ? (b.fu[c] - a.fu[c]) / h : (b.fv[c] - a.fv[c]) / h;
+  };
+  for (int j = 0; j < nv; ++j) {
+    for (int i = 0; i < nu; ++i) {
+      const int i0 = std::max(i - 1, 0), i1 = std::min(i + 1, nu - 1);
+      const int j0 = std::max(j - 1, 0), j1 = std::min(j + 1, nv - 1);
+      const T hu = T(nodes_u_[i1] - nodes_u_[i0]), hv = T(nodes_v_[j1] - nodes_v_[j0]);
+      for (int c = 0; c < 2; ++c) {
+        const T a = nv > 1 ? diff(i, j0, i, j1, true, c, hv) : T(0);
+        const T b = nu > 1 ? diff(i0, j, i1, j, false, c, hu) : T(0);
+        nodes_[node(i, j)].fuv[c] = (a + b) / T(2);
+      }
+    }
+  }
+}
+
+template <class Out, class In>
+Eigen::Matrix<typename GridMapper<Out, In>::T, 2, 1> GridMapper<Out, In>::patch(int i, int j, T s,
+                                                                                T t) const {
+  const T hu = T(nodes_u_[i + 1] - nodes_u_[i]), hv = T(nodes_v_[j + 1] - nodes_v_[j]);
+  const Node& n00 = nodes_[node(i, j)];
+  const Node& n10 = nodes_[node(i + 1, j)];
+  const Node& n01 = nodes_[node(i, j + 1)];
+  const Node& n11 = nodes_[node(i + 1, j + 1)];
+  const Hermite<T> bs(s), bt(t);
+  Eigen::Matrix<T, 2, 1> r;
+  for (int c = 0; c < 2; ++c) {
+    // Along v on both vertical edges (value and d/du), then along u between them.
+    const T fl = bt.h0 * n00.f[c] + bt.h1 * n01.f[c] + hv * (bt.g0 * n00.fv[c] + bt.g1 * n01.fv[c]);
+    const T fr = bt.h0 * n10.f[c] + bt.h1 * n11.f[c] + hv * (bt.g0 * n10.fv[c] + bt.g1 * n11.fv[c]);
+    const T dl =
+        bt.h0 * n00.fu[c] + bt.h1 * n01.fu[c] + hv * (bt.g0 * n00.fuv[c] + bt.g1 * n01.fuv[c]);
+    const T dr =
+        bt.h0 * n10.fu[c] + bt.h1 * n11.fu[c] + hv * (bt.g0 * n10.fuv[c] + bt.g1 * n11.fuv[c]);
+    r[c] = bs.h0 * fl + bs.h1 * fr + hu * (bs.g0 * dl + bs.g1 * dr);
+  }
+  return r;
+}
+
+template <class Out, class In>
+bool GridMapper<Out, In>::check_tiles(double max_error_px) {
+  const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
+  std::vector<T> u, v;
+  std::vector<int> candidates;
+  for (int j = 0; j + 1 < nv; ++j) {
+    for (int i = 0; i + 1 < nu; ++i) {
+      if (!node_valid_[node(i, j)] || !node_valid_[node(i + 1, j)] ||
+          !node_valid_[node(i, j + 1)] || !node_valid_[node(i + 1, j + 1)]) {
+        continue;
+      }
+      candidates.push_back(int(tile(i, j)));
+      u.push_back(T(nodes_u_[i] + nodes_u_[i + 1]) / T(2));
+      v.push_back(T(nodes_v_[j] + nodes_v_[j + 1]) / T(2));
+    }
+  }
+  const int n = int(candidates.size());
+  std::vector<T> x(std::size_t(n) + 1), y(std::size_t(n) + 1);
+  std::vector<std::uint8_t> ok(std::size_t(n) + 1);
+  map_exact(out_, R_cam_crop_, in_, n, u.data(), v.data(), x.data(), y.data(), ok.data());
+  bool all_pass = true;
+  for (int k = 0; k < n; ++k) {
+    const int i = candidates[std::size_t(k)] % (nu - 1), j = candidates[std::size_t(k)] / (nu - 1);
+    const Eigen::Matrix<T, 2, 1> p = patch(i, j, T(0.5), T(0.5));
+    const T error = (p - Eigen::Matrix<T, 2, 1>(x[std::size_t(k)], y[std::size_t(k)])).norm();
+    const bool pass = ok[std::size_t(k)] && error <= T(max_error_px);
+    tile_smooth_[std::size_t(candidates[std::size_t(k)])] = pass ? 1 : 0;
+    all_pass = all_pass && pass;
+  }
+  return all_pass;
+}
+
+template <class Out, class In>
+double GridMapper<Out, In>::interpolated_share() const {
+  std::size_t n = 0;
+  for (std::uint8_t s : tile_smooth_) n += s;
+  return tile_smooth_.empty() ? 0.0 : double(n) / double(tile_smooth_.size());
+}
+
+template <class Out, class In>
+void GridMapper<Out, In>::exact_span(int u0, int u1, T v, T du, float* x, float* y,
+                                     std::uint8_t* valid) const {
+  const int n = u1 - u0;
+  std::vector<T> us(static_cast<std::size_t>(n)), vs(static_cast<std::size_t>(n), v);
+  std::vector<std::uint8_t> ok(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) us[std::size_t(k)] = T(u0 + k) + du;
+  map_exact(out_, R_cam_crop_, in_, n, us.data(), vs.data(), x + u0, y + u0, ok.data());
+  if (valid != nullptr) std::copy(ok.begin(), ok.end(), valid + u0);
+}
+
+template <class Out, class In>
+void GridMapper<Out, In>::row(int v, float* x, float* y, std::uint8_t* valid, T du, T dv) const {
+  const T vv = T(v) + dv;
+  if (exact_) {
+    exact_span(0, width_, vv, du, x, y, valid);
+    return;
+  }
+  const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
+  // The tile row holding vv (the edge tiles extrapolate beyond the outer nodes).
+  int j = int(std::upper_bound(nodes_v_.begin(), nodes_v_.end(), int(std::floor(double(vv)))) -
+              nodes_v_.begin()) -
+          1;
+  j = std::clamp(j, 0, nv - 2);
+  const T t = (vv - T(nodes_v_[j])) / T(nodes_v_[j + 1] - nodes_v_[j]);
+  const Hermite<T> bt(t);
+  const T hv = T(nodes_v_[j + 1] - nodes_v_[j]);
+  for (int i = 0; i + 1 < nu; ++i) {
+    // Columns of tile i; the first and last tiles also take the pixels beyond their nodes.
+    const int u0 = i == 0 ? 0 : nodes_u_[i];
+    const int u1 = i + 2 == nu ? width_ : nodes_u_[i + 1];
+    if (u0 >= u1) continue;
+    if (!tile_smooth_[tile(i, j)]) {
+      exact_span(u0, u1, vv, du, x, y, valid);
+      continue;
+    }
+    // The patch restricted to this row is a cubic in s = (u + du - u_i) / h: its coefficients
+    // (Hermite along v on both edges, then the cubic through them), then Horner per pixel.
+    const T hu = T(nodes_u_[i + 1] - nodes_u_[i]);
+    const Node& n00 = nodes_[node(i, j)];
+    const Node& n10 = nodes_[node(i + 1, j)];
+    const Node& n01 = nodes_[node(i, j + 1)];
+    const Node& n11 = nodes_[node(i + 1, j + 1)];
+    float coeff[2][4];
+    for (int c = 0; c < 2; ++c) {
+      const T fl =
+          bt.h0 * n00.f[c] + bt.h1 * n01.f[c] + hv * (bt.g0 * n00.fv[c] + bt.g1 * n01.fv[c]);
+      const T fr =
+          bt.h0 * n10.f[c] + bt.h1 * n11.f[c] + hv * (bt.g0 * n10.fv[c] + bt.g1 * n11.fv[c]);
+      const T dl = hu * (bt.h0 * n00.fu[c] + bt.h1 * n01.fu[c] +
+                         hv * (bt.g0 * n00.fuv[c] + bt.g1 * n01.fuv[c]));
+      const T dr = hu * (bt.h0 * n10.fu[c] + bt.h1 * n11.fu[c] +
+                         hv * (bt.g0 * n10.fuv[c] + bt.g1 * n11.fuv[c]));
+      // p(s) = fl + dl s + (3 (fr - fl) - 2 dl - dr) s^2 + (2 (fl - fr) + dl + dr) s^3, taken
+      // about the tile's first pixel: s = s0 + k / hu, k = u - u0.
+      const T a0 = fl, a1 = dl, a2 = T(3) * (fr - fl) - T(2) * dl - dr,
+              a3 = T(2) * (fl - fr) + dl + dr;
+      const T s0 = (T(u0) + du - T(nodes_u_[i])) / hu, r = T(1) / hu;
+      // Re-expand in k: p = b0 + b1 k + b2 k^2 + b3 k^3.
+      const T b0 = a0 + s0 * (a1 + s0 * (a2 + s0 * a3));
+      const T b1 = (a1 + s0 * (T(2) * a2 + T(3) * s0 * a3)) * r;
+      const T b2 = (a2 + T(3) * s0 * a3) * r * r;
+      const T b3 = a3 * r * r * r;
+      coeff[c][0] = float(b0);
+      coeff[c][1] = float(b1);
+      coeff[c][2] = float(b2);
+      coeff[c][3] = float(b3);
+    }
+    for (int u = u0; u < u1; ++u) {
+      const float k = float(u - u0);
+      x[u] = coeff[0][0] + k * (coeff[0][1] + k * (coeff[0][2] + k * coeff[0][3]));
+      y[u] = coeff[1][0] + k * (coeff[1][1] + k * (coeff[1][2] + k * coeff[1][3]));
+    }
+    if (valid != nullptr) std::fill(valid + u0, valid + u1, std::uint8_t(1));
+  }
+}
+
+template <class Out, class In>
+typename GridMapper<Out, In>::T GridMapper<Out, In>::scale_at_center() const {
+  using std::abs;
+  using std::sqrt;
+  const T u = T(width_ - 1) / T(2), v = T(height_ - 1) / T(2);
+  T x, y;
+  std::uint8_t ok;
+  T jacobian[4];
+  map_exact(out_, R_cam_crop_, in_, 1, &u, &v, &x, &y, &ok, jacobian);
+  return ok ? sqrt(abs(jacobian[0] * jacobian[3] - jacobian[1] * jacobian[2])) : T(0);
+}
+
+}  // namespace detail
+}  // namespace fishproj

@@ -1,0 +1,177 @@
+// fishproj — wide-angle camera geometry. BSD-3-Clause.
+/// \file
+/// Bilinear sampling of one image row at given input coordinates (the portable path).
+///
+/// 8-bit images follow cv::remap(INTER_LINEAR, BORDER_CONSTANT) bit for bit: the coordinate is
+/// rounded to 1/32 pixel (round half to even, as cvRound), the weights are products of 5-bit
+/// fractions (sum 1024), the result is rounded (+512, >> 10); taps outside the image take the
+/// border value, and a point whose 2x2 neighbourhood lies entirely outside gets the border
+/// value. Float images use the exact fractional weights instead.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <type_traits>
+
+#include "fishproj/warp/image_view.hpp"
+
+#if defined(__SSE2__) || defined(_M_X64)
+#include <emmintrin.h>
+#endif
+
+namespace fishproj::detail {
+
+/// Accumulator of one channel: an 8-bit sample is an int scaled by 1024, a float sample a float.
+template <class E>
+using SampleSum = std::conditional_t<std::is_same_v<E, std::uint8_t>, std::int32_t, float>;
+
+/// Nearest integer, ties to even (the default floating-point rounding mode, like cvRound).
+inline int round_to_int(float v) {
+#if defined(__SSE2__) || defined(_M_X64)
+  return _mm_cvtss_si32(_mm_set_ss(v));
+#else
+  return int(std::lrint(v));
+#endif
+}
+
+/// x limited to [lo, hi]; NaN gives lo (as _mm_max_ps(x, lo) does), so it lands outside.
+inline float clamp_coordinate(float x, float lo, float hi) {
+  x = x >= lo ? x : lo;
+  return x <= hi ? x : hi;
+}
+
+/// The bilinear sample of an 8-bit image at (x, y), per channel scaled by 1024 (unrounded).
+template <int C>
+inline void bilinear_u8(const ImageView<const std::uint8_t>& src, float x, float y,
+                        const std::uint8_t* border, std::int32_t* sum) {
+  // Clamp first: far-away (and NaN) coordinates stay outside and the products fit an int.
+  const int X = round_to_int(clamp_coordinate(x, -4.f, float(src.width) + 4.f) * 32.f);
+  const int Y = round_to_int(clamp_coordinate(y, -4.f, float(src.height) + 4.f) * 32.f);
+  const int x0 = X >> 5, y0 = Y >> 5;  // arithmetic shift: floor for negative values
+  const int ax = X & 31, ay = Y & 31;
+  if (x0 >= 0 && x0 + 1 < src.width && y0 >= 0 && y0 + 1 < src.height) {
+    const std::uint8_t* p = src.row(y0) + x0 * C;
+    const std::uint8_t* q = src.row(y0 + 1) + x0 * C;
+    for (int c = 0; c < C; ++c) {
+      const int h0 = p[c] * (32 - ax) + p[c + C] * ax;
+      const int h1 = q[c] * (32 - ax) + q[c + C] * ax;
+      sum[c] = h0 * (32 - ay) + h1 * ay;
+    }
+    return;
+  }
+  if (x0 >= src.width || x0 + 1 < 0 || y0 >= src.height || y0 + 1 < 0) {
+    for (int c = 0; c < C; ++c) sum[c] = border[c] * 1024;
+    return;
+  }
+  const auto tap = [&](int xi, int yi, int c) -> int {
+    return xi >= 0 && xi < src.width && yi >= 0 && yi < src.height ? src.row(yi)[xi * C + c]
+                                                                   : border[c];
+  };
+  for (int c = 0; c < C; ++c) {
+    const int h0 = tap(x0, y0, c) * (32 - ax) + tap(x0 + 1, y0, c) * ax;
+    const int h1 = tap(x0, y0 + 1, c) * (32 - ax) + tap(x0 + 1, y0 + 1, c) * ax;
+    sum[c] = h0 * (32 - ay) + h1 * ay;
+  }
+}
+
+/// The bilinear sample of a float image at (x, y) with exact fractional weights.
+template <int C>
+inline void bilinear_f32(const ImageView<const float>& src, float x, float y, const float* border,
+                         float* sum) {
+  using std::floor;
+  // Outside [-1, size]: no tap inside (this also catches NaN and kInvalidCoordinate).
+  if (!(x > -1.f && x < float(src.width) && y > -1.f && y < float(src.height))) {
+    for (int c = 0; c < C; ++c) sum[c] = border[c];
+    return;
+  }
+  const float xf = floor(x), yf = floor(y);
+  const int x0 = int(xf), y0 = int(yf);
+  const float fx = x - xf, fy = y - yf;
+  const auto tap = [&](int xi, int yi, int c) -> float {
+    return xi >= 0 && xi < src.width && yi >= 0 && yi < src.height ? src.row(yi)[xi * C + c]
+                                                                   : border[c];
+  };
+  for (int c = 0; c < C; ++c) {
+    const float h0 = tap(x0, y0, c) + fx * (tap(x0 + 1, y0, c) - tap(x0, y0, c));
+    const float h1 = tap(x0, y0 + 1, c) + fx * (tap(x0 + 1, y0 + 1, c) - tap(x0, y0 + 1, c));
+    sum[c] = h0 + fy * (h1 - h0);
+  }
+}
+
+/// One sample, unrounded, into sum[0 .. C).
+template <int C, class E>
+inline void bilinear(const ImageView<const E>& src, float x, float y, const E* border,
+                     SampleSum<E>* sum) {
+  if constexpr (std::is_same_v<E, std::uint8_t>) {
+    bilinear_u8<C>(src, x, y, border, sum);
+  } else {
+    bilinear_f32<C>(src, x, y, border, sum);
+  }
+}
+
+/// The output element of `count` accumulated samples: rounded mean for 8-bit, mean for float.
+template <class E>
+inline E finish_sample(SampleSum<E> sum, int count) {
+  if constexpr (std::is_same_v<E, std::uint8_t>) {
+    const std::int32_t scale = 1024 * count;
+    return std::uint8_t((sum + scale / 2) / scale);
+  } else {
+    return count == 1 ? sum : sum / float(count);
+  }
+}
+
+/// out[i * C + c] = sample at (x[i], y[i]), i in [begin, end): the portable path.
+template <int C, class E>
+void sample_span(const ImageView<const E>& src, const float* x, const float* y, int begin, int end,
+                 const E* border, E* out) {
+  for (int i = begin; i < end; ++i) {
+    SampleSum<E> sum[C];
+    bilinear<C>(src, x[i], y[i], border, sum);
+    for (int c = 0; c < C; ++c) out[i * C + c] = finish_sample<E>(sum[c], 1);
+  }
+}
+
+/// acc[i * C + c] += unrounded sample at (x[i], y[i]) (supersampling).
+template <int C, class E>
+void accumulate_span(const ImageView<const E>& src, const float* x, const float* y, int n,
+                     const E* border, SampleSum<E>* acc) {
+  for (int i = 0; i < n; ++i) {
+    SampleSum<E> sum[C];
+    bilinear<C>(src, x[i], y[i], border, sum);
+    for (int c = 0; c < C; ++c) acc[i * C + c] += sum[c];
+  }
+}
+
+/// Hints the cache about the 2x2 neighbourhoods of every `step`-th point of a row that will
+/// be sampled next (a zoomed-out crop touches new cache lines in every row). No effect on
+/// results.
+template <class E>
+void prefetch_row(const ImageView<const E>& src, const float* x, const float* y, int n, int step) {
+#if defined(__GNUC__) || defined(__clang__)
+  const float max_x = float(src.width - 1), max_y = float(src.height - 2);
+  for (int i = 0; i < n; i += step) {
+    const float cx = clamp_coordinate(x[i], 0.f, max_x), cy = clamp_coordinate(y[i], 0.f, max_y);
+    const E* p = src.row(int(cy)) + int(cx) * src.channels;
+    __builtin_prefetch(p);
+    __builtin_prefetch(reinterpret_cast<const char*>(p) + src.stride);
+  }
+#else
+  (void)src, (void)x, (void)y, (void)n, (void)step;
+#endif
+}
+
+/// Calls f(std::integral_constant<int, C>) for the image's channel count (1, 3 or 4).
+template <class F>
+decltype(auto) with_channels(int channels, F&& f) {
+  switch (channels) {
+    case 1:
+      return f(std::integral_constant<int, 1>());
+    case 3:
+      return f(std::integral_constant<int, 3>());
+    default:
+      return f(std::integral_constant<int, 4>());
+  }
+}
+
+}  // namespace fishproj::detail
