@@ -70,11 +70,15 @@ bool is_rotation(const Eigen::Matrix<T, 3, 3>& R, T tolerance = T(1e-5)) {
 }
 
 /// The angle between two non-zero vectors in radians, in [0, pi]: atan2(|a x b|, a . b), which
-/// is accurate for nearly (anti)parallel vectors where acos(a . b) is not.
+/// is accurate for nearly (anti)parallel vectors where acos(a . b) is not. |a x b| is taken
+/// after scaling by its largest component, so that tiny angles do not underflow in the square.
 template <class T>
 T angle_between(const Eigen::Matrix<T, 3, 1>& a, const Eigen::Matrix<T, 3, 1>& b) {
   using std::atan2;
-  return atan2(a.cross(b).norm(), a.dot(b));
+  const Eigen::Matrix<T, 3, 1> c = a.cross(b);
+  const T scale = c.cwiseAbs().maxCoeff();
+  const T sine = scale > T(0) ? T(scale * (c / scale).norm()) : T(0);
+  return atan2(sine, a.dot(b));
 }
 
 }  // namespace fishproj
