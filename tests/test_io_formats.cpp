@@ -2,11 +2,11 @@
 // fisheye files as cv::FileStorage writes them, format detection, and what the writers refuse.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <fishproj/io/formats.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <random>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -36,6 +36,31 @@ void expect_same(const std::vector<fio::CameraCalibration>& a,
                 pose_tol);
     }
   }
+}
+
+/// YAML 1.1's float syntax as PyYAML (Kalibr) resolves it:
+/// [-+]?[0-9][0-9_]*\.[0-9_]*([eE][-+][0-9]+)? (no std::regex: GCC 12 warns inside it).
+bool is_yaml11_float(const std::string& s) {
+  std::size_t i = 0;
+  const auto digits = [&](bool underscores) {
+    const std::size_t start = i;
+    while (i < s.size() &&
+           (std::isdigit(static_cast<unsigned char>(s[i])) || (underscores && s[i] == '_')))
+      ++i;
+    return i - start;
+  };
+  if (i < s.size() && (s[i] == '-' || s[i] == '+')) ++i;
+  if (i >= s.size() || !std::isdigit(static_cast<unsigned char>(s[i]))) return false;
+  digits(true);
+  if (i >= s.size() || s[i] != '.') return false;
+  ++i;
+  digits(true);
+  if (i == s.size()) return true;
+  if (s[i] != 'e' && s[i] != 'E') return false;
+  ++i;
+  if (i >= s.size() || (s[i] != '-' && s[i] != '+')) return false;
+  ++i;
+  return digits(false) > 0 && i == s.size();
 }
 
 fio::CameraCalibration make(std::string_view model, std::vector<double> params, int w, int h) {
@@ -292,7 +317,9 @@ TEST(IoFormats, WritesByExtension) {
 
 TEST(IoFormats, NumbersAreShortestRoundTripAndYaml11Floats) {
   // PyYAML (Kalibr) takes a float only with a '.' and a signed exponent.
-  const std::regex yaml11_float(R"([-+]?[0-9][0-9_]*\.[0-9_]*([eE][-+][0-9]+)?)");
+  EXPECT_TRUE(is_yaml11_float("-1.5e-07"));
+  EXPECT_FALSE(is_yaml11_float("1e-07"));
+  EXPECT_FALSE(is_yaml11_float("1.0e7"));
   std::mt19937_64 rng(11);
   std::uniform_int_distribution<int> exponent(-30, 30);
   std::uniform_real_distribution<double> mantissa(-10, 10);
@@ -300,7 +327,7 @@ TEST(IoFormats, NumbersAreShortestRoundTripAndYaml11Floats) {
   for (int i = 0; i < 2000; ++i) values.push_back(std::ldexp(mantissa(rng), exponent(rng)));
   for (double x : values) {
     const std::string s = fio::detail::format_double(x);
-    EXPECT_TRUE(std::regex_match(s, yaml11_float)) << s;
+    EXPECT_TRUE(is_yaml11_float(s)) << s;
     EXPECT_EQ(std::stod(s), x) << s;
   }
   EXPECT_EQ(fio::detail::format_double(593.55), "593.55");

@@ -22,7 +22,8 @@
 namespace fishproj {
 
 /// Thrown by convert_camera() for unusable input: an unknown target model, an image size
-/// below 2 x 2, a source with no valid pixel, or a target that can represent none of its rays.
+/// below 2 x 2, a source with no valid pixel, initial_params of the wrong size or out of range,
+/// a target that can represent none of the rays, or a solve that failed from every start.
 class ConversionError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -90,6 +91,10 @@ struct ConversionResult {
 /// fit \f$f_x = \sum m_x (u - c_x) / \sum m_x^2\f$ of the target's unit-focal image
 /// \f$\mathbf{m}\f$ of each ray. Among the starts that represent the most rays, the solution
 /// with the lowest cost is returned.
+///
+/// Exact cases, where the fit ends at rounding level: a model into itself; EF into KB4
+/// (k = 0); PH into DS (\f$\xi = \alpha = 0\f$). EF into DS is not exact: no DS has
+/// \f$r = f\theta\f$, though over 180 degrees it comes within about 1e-3 px at f = 300 px.
 ///
 /// \throws ConversionError on unusable input (see there).
 template <template <class> class ModelT, class Source>

@@ -164,8 +164,7 @@ inline CameraCalibration parse_basalt_camera(const JsonField& intr, const JsonFi
   out.label = "cam" + std::to_string(index);
   out.camera = AnyCamera<double>::from_name(model, k);
   if (const auto bad = find_bad_param(out.camera)) {
-    throw FileError(intr.file(), values.path() + "." + names[bad->first],
-                    names[bad->first] + " " + bad->second);
+    throw FileError(intr.file(), values.path() + "." + names[bad->first], bad->second);
   }
   const std::vector<JsonField> wh = res.elements(2);
   const long long width = wh[0].integer(), height = wh[1].integer();
@@ -213,16 +212,14 @@ inline std::vector<CameraCalibration> parse_basalt(const std::string& text,
 inline std::string format_basalt(const std::vector<CameraCalibration>& cameras,
                                  const std::string& file) {
   using Json = nlohmann::ordered_json;
-  if (cameras.empty()) throw FileError(file, "", "no camera to write");
+  detail::check_writable(file, cameras, [](std::size_t i, const std::string& what) {
+    const std::string index = "[" + std::to_string(i) + "]";
+    return what == "pose" ? "value0.T_imu_cam" + index : "value0." + what + index;
+  });
   Json intrinsics = Json::array(), resolution = Json::array(), poses = Json::array();
   for (std::size_t i = 0; i < cameras.size(); ++i) {
     const CameraCalibration& c = cameras[i];
     const std::string path = "value0.intrinsics[" + std::to_string(i) + "]";
-    if (const auto bad = detail::find_bad_param(c.camera)) {
-      throw FileError(file, path, param_names(c.model())[bad->first] + " " + bad->second);
-    }
-    detail::check_resolution(file, "value0.resolution[" + std::to_string(i) + "]", c.width,
-                             c.height);
     const bool ef = c.model() == Equidistant<double>::kName;
     const std::string type = ef ? "kb4" : std::string(c.model());
     if (!detail::basalt_type(type)) {
@@ -237,10 +234,6 @@ inline std::string format_basalt(const std::vector<CameraCalibration>& cameras,
     }
     intrinsics.push_back(Json{{"camera_type", type}, {"intrinsics", values}});
     resolution.push_back(Json::array({c.width, c.height}));
-    if (c.T_imu_cam.has_value() != cameras[0].T_imu_cam.has_value()) {
-      throw FileError(file, "value0.T_imu_cam[" + std::to_string(i) + "]",
-                      "camera poses must be given for every camera or for none");
-    }
     if (c.T_imu_cam) {
       Eigen::Quaterniond q(c.T_imu_cam->linear());
       if (q.w() < 0) q.coeffs() = -q.coeffs();

@@ -92,22 +92,24 @@ inline std::string format_double(double x) {
 }
 
 /// The first parameter of `camera` that is out of its model's range, as (index in fishproj's
-/// order, problem), or nothing when all are valid. Mirrors the models' params_valid().
+/// order, problem naming it), or nothing when all are valid. Mirrors the models' params_valid().
 inline std::optional<std::pair<int, std::string>> find_bad_param(const AnyCamera<double>& camera) {
   const Eigen::VectorXd p = camera.params();
+  const std::vector<std::string> names = param_names(camera.name());
+  const auto bad = [&](int i, const std::string& problem) {
+    return std::make_optional(std::make_pair(i, names[std::size_t(i)] + " " + problem));
+  };
   for (int i = 0; i < p.size(); ++i) {
-    if (!std::isfinite(p[i])) return std::make_pair(i, std::string("is not finite"));
+    if (!std::isfinite(p[i])) return bad(i, "is not finite");
   }
   for (int i = 0; i < 2; ++i) {
-    if (!(p[i] > 0)) return std::make_pair(i, format_double(p[i]) + " is not positive");
+    if (!(p[i] > 0)) return bad(i, format_double(p[i]) + " is not positive");
   }
   if (camera.name() == DoubleSphere<double>::kName) {
-    if (!(p[4] >= -1 && p[4] <= 1))
-      return std::make_pair(4, format_double(p[4]) + " is out of range [-1, 1]");
-    if (!(p[5] >= 0 && p[5] <= 1))
-      return std::make_pair(5, format_double(p[5]) + " is out of range [0, 1]");
+    if (!(p[4] >= -1 && p[4] <= 1)) return bad(4, format_double(p[4]) + " is out of range [-1, 1]");
+    if (!(p[5] >= 0 && p[5] <= 1)) return bad(5, format_double(p[5]) + " is out of range [0, 1]");
   }
-  if (!camera.params_valid()) return std::make_pair(0, std::string("parameters are invalid"));
+  if (!camera.params_valid()) return bad(0, "and the other parameters are invalid together");
   return std::nullopt;
 }
 
@@ -136,6 +138,26 @@ inline Eigen::Isometry3d checked_rigid(const std::string& file, const std::strin
   t.linear() = Eigen::Quaterniond(r).normalized().toRotationMatrix();
   t.translation() = m.topRightCorner<3, 1>();
   return t;
+}
+
+/// What every writer checks before it writes anything: a camera at least, valid parameters and
+/// image sizes, and poses for every camera or for none. `field(i, what)` gives the format's
+/// path of camera i's "intrinsics", "resolution" or "pose".
+template <class Field>
+void check_writable(const std::string& file, const std::vector<CameraCalibration>& cameras,
+                    Field field) {
+  if (cameras.empty()) throw FileError(file, "", "no camera to write");
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    const CameraCalibration& c = cameras[i];
+    if (const auto bad = find_bad_param(c.camera)) {
+      throw FileError(file, field(i, "intrinsics"), bad->second);
+    }
+    check_resolution(file, field(i, "resolution"), c.width, c.height);
+    if (c.T_imu_cam.has_value() != cameras[0].T_imu_cam.has_value()) {
+      throw FileError(file, field(i, "pose"),
+                      "camera poses must be given for every camera or for none");
+    }
+  }
 }
 
 /// The whole file as text. \throws FileError when the path is missing, not a regular file,

@@ -137,12 +137,11 @@ inline CameraCalibration parse_kalibr_camera(const YamlField& cam, const std::st
   out.camera = AnyCamera<double>::from_name(
       fishproj_model, Eigen::Map<Eigen::VectorXd>(k.data(), Eigen::Index(k.size())));
   if (const auto bad = find_bad_param(out.camera)) {
-    const auto names = param_names(fishproj_model);
     const std::string where =
         bad->first < int(kalibr_index.size())
             ? intr.path() + "[" + std::to_string(kalibr_index[bad->first]) + "]"
             : cam.path() + ".distortion_coeffs[" + std::to_string(bad->first - 4) + "]";
-    throw FileError(cam.file(), where, names[bad->first] + " " + bad->second);
+    throw FileError(cam.file(), where, bad->second);
   }
   const YamlField res = cam.at("resolution");
   const std::vector<YamlField> wh = res.elements(2);
@@ -207,22 +206,14 @@ inline std::vector<CameraCalibration> parse_kalibr(const std::string& text,
 inline std::string format_kalibr(const std::vector<CameraCalibration>& cameras,
                                  const KalibrWriteOptions& options,
                                  std::vector<std::string>* warnings, const std::string& file) {
-  if (cameras.empty()) throw FileError(file, "", "no camera to write");
-  for (std::size_t i = 0; i < cameras.size(); ++i) {
-    if (cameras[i].T_imu_cam.has_value() != cameras[0].T_imu_cam.has_value()) {
-      throw FileError(file, "cam" + std::to_string(i) + ".T_cam_imu",
-                      "camera poses must be given for every camera or for none");
-    }
-  }
+  detail::check_writable(file, cameras, [](std::size_t i, const std::string& what) {
+    return "cam" + std::to_string(i) + "." + (what == "pose" ? "T_cam_imu" : what);
+  });
   YAML::Emitter e;
   e << YAML::BeginMap;
   for (std::size_t i = 0; i < cameras.size(); ++i) {
     const CameraCalibration& c = cameras[i];
     const std::string label = "cam" + std::to_string(i);
-    if (const auto bad = detail::find_bad_param(c.camera)) {
-      throw FileError(file, label, param_names(c.model())[bad->first] + " " + bad->second);
-    }
-    detail::check_resolution(file, label + ".resolution", c.width, c.height);
     const Eigen::VectorXd p = c.camera.params();
     const std::vector<double> f = {p[0], p[1], p[2], p[3]};
     std::vector<double> intrinsics = f, coeffs;
