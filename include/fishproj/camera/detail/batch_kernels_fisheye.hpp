@@ -15,12 +15,19 @@
 
 namespace fishproj::detail::simd {
 
-/// theta / rho and (d(theta / rho) / dx) / x for theta = atan2(rho, z), with the on-axis
-/// series of the equidistant and KB4 models (equidistant.hpp) where (rho / z)^2 < sqrt(eps).
+/// The polar start of the equidistant and KB4 projections: rho^2 = x^2 + y^2,
+/// d^2 = rho^2 + z^2, g = theta / rho and h = (dg/dx) / x for theta = atan2(rho, z), with the
+/// models' on-axis series (equidistant.hpp) where (rho / z)^2 < sqrt(eps); returns the
+/// validity of the point (finite, not on the negative axis).
 template <class T, bool kWithH>
-inline void theta_over_rho(const Pack<T>& rho2, const Pack<T>& z, const Pack<T>& z2,
-                           const Pack<T>& d2, Pack<T>& g, Pack<T>& h) {
+inline Mask<T> theta_over_rho(const Pack<T> (&point)[3], Pack<T>& rho2, Pack<T>& d2, Pack<T>& g,
+                              Pack<T>& h) {
   using P = Pack<T>;
+  const P &x = point[0], &y = point[1], &z = point[2];
+  const P xx = x * x, yy = y * y;
+  rho2 = xx + yy;
+  const P z2 = z * z;
+  d2 = rho2 + z2;
   const Mask<T> series = (z > P(T(0))) & (rho2 < P(series_threshold_sq<T>()) * z2);
   const P t = rho2 / z2;
   const P z_inv = T(1) / z;
@@ -34,6 +41,7 @@ inline void theta_over_rho(const Pack<T>& rho2, const Pack<T>& z, const Pack<T>&
     const P h_closed = (z / d2 - g_closed) / rho2;
     h = select(series, h_series, h_closed);
   }
+  return all_finite(x, y, z) & ((rho2 > P(T(0))) | (z > P(T(0))));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -47,13 +55,9 @@ struct Kernel<Equidistant<T>> {
 
   template <bool kJac>
   Mask<T> project(const P (&point)[3], P (&uv)[2], P* j) const {
-    const P &x = point[0], &y = point[1], &z = point[2];
-    const P xx = x * x, yy = y * y;
-    const P rho2 = xx + yy;
-    const P z2 = z * z;
-    const P d2 = rho2 + z2;
-    P g, h;
-    theta_over_rho<T, kJac>(rho2, z, z2, d2, g, h);
+    const P &x = point[0], &y = point[1];
+    P rho2, d2, g, h;
+    const Mask<T> ok = theta_over_rho<T, kJac>(point, rho2, d2, g, h);
     const P mx = g * x, my = g * y;
     k.pixel(mx, my, uv);
     if constexpr (kJac) {
@@ -61,7 +65,7 @@ struct Kernel<Equidistant<T>> {
       const P xyh = x * y * h;
       k.d_uv_d_point(g + x * x * h, xyh, x * dg_dz, xyh, g + y * y * h, y * dg_dz, j);
     }
-    return all_finite(x, y, z) & ((rho2 > P(T(0))) | (z > P(T(0))));
+    return ok;
   }
 
   template <bool kJac>
@@ -95,7 +99,7 @@ struct Kernel<Equidistant<T>> {
 template <class T>
 struct Kernel<KannalaBrandt4<T>> {
   using P = Pack<T>;
-  static constexpr int kNewtonSteps = KannalaBrandt4<T>::kNewtonSteps;
+  static constexpr int kMaxNewtonSteps = KannalaBrandt4<T>::kMaxNewtonSteps;
   Intrinsics<T> k;
   T k1, k2, k3, k4, two_k2, three_k3, residual_tol;
   // The second-order series at the centre (KannalaBrandt4::unproject): S = 1 + s1 td2 +
@@ -127,12 +131,8 @@ struct Kernel<KannalaBrandt4<T>> {
   template <bool kJac>
   Mask<T> project(const P (&point)[3], P (&uv)[2], P* j) const {
     const P &x = point[0], &y = point[1], &z = point[2];
-    const P xx = x * x, yy = y * y;
-    const P rho2 = xx + yy;
-    const P z2 = z * z;
-    const P d2 = rho2 + z2;
-    P g, h;
-    theta_over_rho<T, kJac>(rho2, z, z2, d2, g, h);
+    P rho2, d2, g, h;
+    const Mask<T> ok = theta_over_rho<T, kJac>(point, rho2, d2, g, h);
     const P theta2 = g * g * rho2;
     const P p = poly(theta2);
     const P big_g = g * p;  // theta_d / rho
@@ -146,7 +146,7 @@ struct Kernel<KannalaBrandt4<T>> {
       k.d_uv_d_point(big_g + x * x * big_h, xyh, x * dg_dz, xyh, big_g + y * y * big_h, y * dg_dz,
                      j);
     }
-    return all_finite(x, y, z) & ((rho2 > P(T(0))) | (z > P(T(0))));
+    return ok;
   }
 
   template <bool kJac>
@@ -157,16 +157,23 @@ struct Kernel<KannalaBrandt4<T>> {
     const P td2 = mxx + myy;  // theta_d^2
     const Mask<T> series = td2 < P(series_threshold_sq<T>());
 
-    // Newton's iteration for theta_d(theta) = theta_d, as KannalaBrandt4::unproject.
+    // Newton's iteration for theta_d(theta) = theta_d, as KannalaBrandt4::unproject: each
+    // lane until its step is below one ulp (at most kMaxNewtonSteps), then one step more.
     const P theta_d = sqrt(td2);
-    P theta = theta_d;
-    for (int i = 0; i < kNewtonSteps; ++i) {
-      const P t = theta * theta;
+    const auto newton_step = [&](const P& th) {
+      const P t = th * th;
       const P pt = poly(t);
-      const P f = theta * pt - theta_d;
-      const P df = pt + T(2) * t * poly_dt(t);
-      theta = theta - f / df;
+      return (th * pt - theta_d) / (pt + T(2) * t * poly_dt(t));
+    };
+    P theta = theta_d;
+    Mask<T> active = Mask<T>::all(true);
+    for (int i = 0; i < kMaxNewtonSteps; ++i) {
+      const P step = newton_step(theta);
+      theta = select(active, theta - step, theta);
+      active = active & (abs(step) > P(epsilon<T>()) * theta);  // false when converged or NaN
+      if (!any(active)) break;
     }
+    theta = theta - newton_step(theta);
     const P t = theta * theta;
     const P pt = poly(t);
     const P df = pt + T(2) * t * poly_dt(t);
