@@ -79,6 +79,10 @@ Params make_params(std::initializer_list<double> values) {
   return p;
 }
 
+/// Samples of bounded unprojection domains stay this far inside (relative), so that rounding
+/// the pixel to float cannot push it out.
+constexpr double kInside = 1 - 1e-5;
+
 /// Test data of one model (specialised for Model<double>): parameter sets, the shape of the
 /// projection domain and a sampler of normalised image coordinates m = ((u-cx)/fx, (v-cy)/fy)
 /// uniform over the unprojection domain (or a large part of it where it is unbounded).
@@ -106,7 +110,9 @@ struct Spec<Equidistant<double>> {
     return {make_params<Params>({300, 310, 640, 480}), make_params<Params>({1, 1, 0, 0})};
   }
   static double max_angle(const Params&) { return kPi; }
-  static Eigen::Vector2d sample_m(Rng& rng, const Params&) { return uniform_disk(rng, kPi); }
+  static Eigen::Vector2d sample_m(Rng& rng, const Params&) {
+    return uniform_disk(rng, kInside * kPi);
+  }
 };
 
 template <>
@@ -125,7 +131,7 @@ struct Spec<DoubleSphere<double>> {
   }
   /// The disk r^2 <= 1 / (2 alpha - 1), or a large square where the domain is the plane.
   static Eigen::Vector2d sample_m(Rng& rng, const Params& k) {
-    if (k[5] > 0.5) return uniform_disk(rng, std::sqrt(1 / (2 * k[5] - 1)));
+    if (k[5] > 0.5) return uniform_disk(rng, kInside * std::sqrt(1 / (2 * k[5] - 1)));
     return Eigen::Vector2d(uniform(rng, -20, 20), uniform(rng, -20, 20));
   }
 };
@@ -138,7 +144,7 @@ struct Spec<CentralCylindrical<double>> {
     return {make_params<Params>({300, 320, 960, 600}), make_params<Params>({1, 1, 0, 0})};
   }
   static Eigen::Vector2d sample_m(Rng& rng, const Params&) {
-    return Eigen::Vector2d(uniform(rng, -kPi, kPi), uniform(rng, -20, 20));
+    return Eigen::Vector2d(uniform(rng, -kInside * kPi, kInside * kPi), uniform(rng, -20, 20));
   }
 };
 
@@ -150,7 +156,8 @@ struct Spec<EquidistantCylindrical<double>> {
     return {make_params<Params>({300, 320, 960, 600}), make_params<Params>({1, 1, 0, 0})};
   }
   static Eigen::Vector2d sample_m(Rng& rng, const Params&) {
-    return Eigen::Vector2d(uniform(rng, -kPi, kPi), uniform(rng, -kPi / 2, kPi / 2));
+    return Eigen::Vector2d(uniform(rng, -kInside * kPi, kInside * kPi),
+                           uniform(rng, -kInside * kPi / 2, kInside * kPi / 2));
   }
 };
 
@@ -168,11 +175,11 @@ template <>
 struct Spec<KannalaBrandt4<double>> {
   using Params = KannalaBrandt4<double>::Params;
   static constexpr Shape kShape = Shape::kOptical;
-  /// A lens polynomial increasing up to pi, one that folds back near 128 degrees (typical of
-  /// a calibration fitted below 100 degrees and extrapolated), and k = 0.
+  /// A lens polynomial increasing up to pi, one that folds back at 142 degrees (as a
+  /// calibration fitted to a narrower lens does when extrapolated), and k = 0.
   static std::vector<Params> param_sets() {
     return {make_params<Params>({400, 410, 640, 480, -0.02, 0.003, -0.0004, 0.00002}),
-            make_params<Params>({350, 350, 640, 480, 0.1, -0.12, 0.03, -0.004}),
+            make_params<Params>({350, 350, 640, 480, -0.05, 0.01, -0.002, 0.0001}),
             make_params<Params>({300, 300, 640, 480, 0, 0, 0, 0})};
   }
   /// The first fold of theta_d(theta), or pi: where the polynomial stops being one-to-one.
@@ -196,7 +203,7 @@ struct Spec<KannalaBrandt4<double>> {
     return kPi;
   }
   static Eigen::Vector2d sample_m(Rng& rng, const Params& k) {
-    return uniform_disk(rng, kb4_theta_d(k, max_angle(k)));
+    return uniform_disk(rng, kInside * kb4_theta_d(k, max_angle(k)));
   }
 };
 
@@ -411,6 +418,33 @@ double jacobian_condition(const ModelD& cam, const Eigen::Matrix<double, Op::kIn
     kappa = std::max(kappa, (jp.d_x - jm.d_x).norm() / (2 * h) * s / nj);
   }
   return kappa;
+}
+
+/// What rounding the input and the output once each costs project() at p, in units of eps:
+/// |uv - c| + |c| + ||d uv / d p|| |p| (pixels). Near the edge of the DS domain, where
+/// n = alpha d2 + (1 - alpha) k cancels, the last term dominates. Works in any scalar
+/// (long double keeps the extreme inputs of float and double in range).
+template <class Model>
+double project_error_scale(const Model& cam, const Eigen::Matrix<typename Model::Scalar, 3, 1>& p) {
+  using T = typename Model::Scalar;
+  Eigen::Matrix<T, 2, 1> uv;
+  Eigen::Matrix<T, 2, 3> d_p;
+  cam.project(p, uv, &d_p);
+  const Eigen::Matrix<T, 2, 1> c = cam.params().template segment<2>(2);
+  return double((uv - c).norm() + c.norm() + d_p.norm() * p.norm());
+}
+
+/// The same for unproject() at uv: 1 + ||d ray / d uv|| (|uv - c| + |c|) (the ray is unit).
+/// Next to the rim of the DS and KB4 unprojection the Jacobian grows without bound.
+template <class Model>
+double unproject_error_scale(const Model& cam,
+                             const Eigen::Matrix<typename Model::Scalar, 2, 1>& uv) {
+  using T = typename Model::Scalar;
+  Eigen::Matrix<T, 3, 1> ray;
+  Eigen::Matrix<T, 3, 2> d_uv;
+  cam.unproject(uv, ray, &d_uv);
+  const Eigen::Matrix<T, 2, 1> c = cam.params().template segment<2>(2);
+  return double(T(1) + d_uv.norm() * ((uv - c).norm() + c.norm()));
 }
 
 /// ||(A - B) diag(c)||_F / ||B diag(c)||_F: the error relative to the size of the Jacobian,

@@ -23,14 +23,17 @@ namespace fishproj {
 ///
 /// Unprojection: \f$\theta_d = \lVert \mathbf{m} \rVert\f$ with
 /// \f$\mathbf{m} = ((u - c_x)/f_x, (v - c_y)/f_y)\f$; \f$\theta\f$ solves
-/// \f$\theta_d(\theta) = \theta_d\f$ by a fixed number (kNewtonSteps) of Newton steps from
-/// \f$\theta = \theta_d\f$ (fixed, so that ceres::Jet derivatives follow the iteration), and
+/// \f$\theta_d(\theta) = \theta_d\f$ by Newton's method from \f$\theta = \theta_d\f$, run
+/// until the step is below one ulp (a handful of steps; up to about 50 within a fraction of a
+/// degree of a fold of \f$\theta_d(\theta)\f$, where the root becomes double and the
+/// convergence linear; at most kMaxNewtonSteps), then one step more: with ceres::Jet that last
+/// step carries the derivative of the converged root, whatever path the iteration took; and
 /// \f[ \pi^{-1}(\mathbf{u}) = \left(\frac{\sin\theta}{\theta_d}\, \mathbf{m},\;
 ///     \cos\theta\right). \f]
 /// \f$\Theta\f$: the pixels for which the iteration converged to a \f$\theta \in [0, \pi)\f$
 /// where \f$\theta_d(\theta)\f$ is increasing (\f$d\theta_d / d\theta > 0\f$): the part of the
 /// image the lens polynomial maps one-to-one. Where \f$\theta_d^2 < \sqrt{\epsilon}\f$ the
-/// first-order series around the centre is used.
+/// second-order series around the centre is used.
 ///
 /// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$ or any parameter not
 /// finite), NaN or infinite inputs, the origin, and inputs outside \f$\Omega\f$ / \f$\Theta\f$.
@@ -41,7 +44,11 @@ class KannalaBrandt4 {
  public:
   using Scalar = T;
   static constexpr int kNumParams = 8;
+  /// Newton steps that reach one ulp except within about a degree of a fold of
+  /// theta_d(theta) (what a fixed-count, branch-free loop such as a SIMD kernel can use).
   static constexpr int kNewtonSteps = 12;
+  /// The most Newton steps unproject() takes before it gives up (and returns false).
+  static constexpr int kMaxNewtonSteps = 64;
   using Params = Eigen::Matrix<T, kNumParams, 1>;
   static constexpr const char* kName = "kb4";
 
@@ -171,13 +178,17 @@ bool KannalaBrandt4<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::Matrix
     dc_dk << td4, T(0), T(0), T(0);
   } else {
     const T theta_d = sqrt(td2);
+    auto newton_step = [&](const T& th) {
+      const T t = th * th;
+      return (th * poly(t) - theta_d) / (poly(t) + T(2) * t * poly_dt(t));
+    };
     T theta = theta_d;
-    for (int i = 0; i < kNewtonSteps; ++i) {
-      const T t = theta * theta;
-      const T f = theta * poly(t) - theta_d;
-      const T df = poly(t) + T(2) * t * poly_dt(t);
-      theta = theta - f / df;
+    for (int i = 0; i < kMaxNewtonSteps; ++i) {
+      const T step = newton_step(theta);
+      theta = theta - step;
+      if (!(abs(step) > detail::epsilon<T>() * theta)) break;  // converged, or NaN
     }
+    theta = theta - newton_step(theta);  // the step that makes Jet derivatives exact
     const T t = theta * theta;
     const T df = poly(t) + T(2) * t * poly_dt(t);  // d theta_d / d theta
     const T residual = theta * poly(t) - theta_d;
