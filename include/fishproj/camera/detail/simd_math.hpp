@@ -16,8 +16,8 @@
 /// std::sin / std::cos (never the case inside the models' valid domains), so the functions are
 /// accurate over the whole range.
 ///
-/// Measured against std (tests/test_batch.cpp, SimdMath): at most 1 ulp for atan2, sin and cos
-/// in float and double (glibc's own functions are within 1 ulp of the exact result).
+/// Measured against glibc's std functions (tests/test_batch.cpp, SimdMath, values over the
+/// whole range): at most 2 ulp for atan2, sin and cos in float and double (cos in double: 1).
 ///
 /// The polynomial coefficients are near-minimax relative-error fits printed by
 /// scripts/fit_simd_math.py; they are generated code, copied here unchanged.

@@ -9,8 +9,10 @@
 /// Two departures from Eigen's packet math, both to keep results equal to the scalar models:
 ///  - sqrt() is the correctly rounded hardware square root on x86. Eigen 3.4's psqrt is, with
 ///    EIGEN_FAST_MATH (its default), a reciprocal-sqrt estimate plus one Newton step for float
-///    on SSE, AVX and AVX-512 and for double on AVX-512: up to 1-2 ulp off std::sqrt (see
-///    tests/test_batch.cpp, EigenPacketSqrt), with denormals flushed to 0 and sqrt(inf) = NaN.
+///    on SSE, AVX and AVX-512 and for double on AVX-512. Measured over 2^24..2^26 random
+///    positive normal values (g++ 12, Eigen 3.4.0): up to 4 ulp off std::sqrt for float with
+///    SSE2, AVX2 and AVX-512 and for double with AVX-512 (0 for double on SSE2 / AVX2, where
+///    Eigen uses the hardware sqrt); and sqrt(inf) = NaN, denormals flushed to 0.
 ///  - Masks are packets whose lanes are all ones or all zeros, combined with &, |, ~.
 ///
 /// Also here: loads and stores of interleaved coordinates (x0 y0 z0 x1 ...) into one packet
