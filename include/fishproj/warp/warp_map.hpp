@@ -54,6 +54,11 @@ template <class T, class InputCamera>
 WarpMap make_warp_map(const CropCamera<T>& crop, const InputCamera& input,
                       const Eigen::Vector2i& image_size, const MapOptions& options = {});
 
+/// As make_warp_map(), into `map`, reusing its storage (for maps made over and over).
+template <class T, class InputCamera>
+void fill_warp_map(WarpMap& map, const CropCamera<T>& crop, const InputCamera& input,
+                   const Eigen::Vector2i& image_size, const MapOptions& options = {});
+
 /// \brief dst(u, v) = src sampled bilinearly at map (u, v), border value where the map is
 /// invalid or the point is off the image (see detail/sample.hpp for the exact arithmetic, which
 /// for 8-bit images is cv::remap's INTER_LINEAR + BORDER_CONSTANT).
@@ -121,11 +126,18 @@ void check_crop_size(const CropCamera<T>& crop, const char* what) {
 template <class T, class InputCamera>
 WarpMap make_warp_map(const CropCamera<T>& crop, const InputCamera& input,
                       const Eigen::Vector2i& image_size, const MapOptions& options) {
+  WarpMap map;
+  fill_warp_map(map, crop, input, image_size, options);
+  return map;
+}
+
+template <class T, class InputCamera>
+void fill_warp_map(WarpMap& map, const CropCamera<T>& crop, const InputCamera& input,
+                   const Eigen::Vector2i& image_size, const MapOptions& options) {
   detail::check_crop_size(crop, "make_warp_map");
   if (image_size.x() < 1 || image_size.y() < 1) {
     throw std::invalid_argument("fishproj: make_warp_map: the image size must be positive");
   }
-  WarpMap map;
   map.width = crop.width;
   map.height = crop.height;
   const std::size_t n = std::size_t(crop.width) * std::size_t(crop.height);
@@ -149,7 +161,6 @@ WarpMap make_warp_map(const CropCamera<T>& crop, const InputCamera& input,
       }
     }
   });
-  return map;
 }
 
 template <class E>

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <variant>
@@ -56,33 +57,46 @@ namespace detail {
 template <class Out, class In, class T, class C>
 void map_exact(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop, const In& in, int n,
                const T* u, const T* v, C* x, C* y, std::uint8_t* valid, T* jacobian = nullptr) {
-  if (n <= 0) return;
-  Points2<T> uv(2, n), uv_in(2, n);
-  Points3<T> rays(3, n), rays_cam(3, n);
-  ValidMask ok_out(n), ok_in(n);
-  for (int i = 0; i < n; ++i) uv.col(i) << u[i], v[i];
-  Points3<T> d_ray_d_uv;
-  Points2<T> d_uv_d_point;
-  if (jacobian == nullptr) {
-    unproject_points(out, uv, rays, ok_out);
-    rays_cam.noalias() = R_cam_crop.lazyProduct(rays);  // coefficient-wise: no GEMM
-    project_points(in, rays_cam, uv_in, ok_in);
-  } else {
-    unproject_points(out, uv, rays, ok_out, &d_ray_d_uv);
-    rays_cam.noalias() = R_cam_crop.lazyProduct(rays);  // coefficient-wise: no GEMM
-    project_points(in, rays_cam, uv_in, ok_in, &d_uv_d_point);
-  }
-  for (int i = 0; i < n; ++i) {
-    bool ok = ok_out[i] && ok_in[i] && all_finite(uv_in.col(i));
-    if (jacobian != nullptr) {
-      const Eigen::Matrix<T, 2, 2> J = d_uv_d_point.template middleCols<3>(3 * i) * R_cam_crop *
-                                       d_ray_d_uv.template middleCols<2>(2 * i);
-      ok = ok && all_finite(J);
-      Eigen::Map<Eigen::Matrix<T, 2, 2, Eigen::RowMajor>>(jacobian + 4 * i) = J;
+  // In chunks, so that the batch buffers stay small (large heap blocks would be mapped and
+  // unmapped by the allocator on every call).
+  constexpr int kChunk = 256;
+  const int m = std::min(n, kChunk);
+  if (m <= 0) return;
+  Points2<T> uv(2, m), uv_in(2, m), d_uv_d_point;
+  Points3<T> rays(3, m), rays_cam(3, m), d_ray_d_uv;
+  ValidMask ok_out(m), ok_in(m);
+  for (int start = 0; start < n; start += kChunk) {
+    const int k = std::min(kChunk, n - start);
+    if (k != m) {
+      uv.resize(2, k);
+      uv_in.resize(2, k);
+      rays.resize(3, k);
+      rays_cam.resize(3, k);
+      ok_out.resize(k);
+      ok_in.resize(k);
     }
-    x[i] = ok ? C(uv_in(0, i)) : C(kInvalidCoordinate);
-    y[i] = ok ? C(uv_in(1, i)) : C(kInvalidCoordinate);
-    valid[i] = ok ? 1 : 0;
+    for (int i = 0; i < k; ++i) uv.col(i) << u[start + i], v[start + i];
+    if (jacobian == nullptr) {
+      unproject_points(out, uv, rays, ok_out);
+      rays_cam.noalias() = R_cam_crop.lazyProduct(rays);  // coefficient-wise: no GEMM
+      project_points(in, rays_cam, uv_in, ok_in);
+    } else {
+      unproject_points(out, uv, rays, ok_out, &d_ray_d_uv);
+      rays_cam.noalias() = R_cam_crop.lazyProduct(rays);
+      project_points(in, rays_cam, uv_in, ok_in, &d_uv_d_point);
+    }
+    for (int i = 0; i < k; ++i) {
+      bool ok = ok_out[i] && ok_in[i] && all_finite(uv_in.col(i));
+      if (jacobian != nullptr) {
+        const Eigen::Matrix<T, 2, 2> J = d_uv_d_point.template middleCols<3>(3 * i) * R_cam_crop *
+                                         d_ray_d_uv.template middleCols<2>(2 * i);
+        ok = ok && all_finite(J);
+        Eigen::Map<Eigen::Matrix<T, 2, 2, Eigen::RowMajor>>(jacobian + 4 * (start + i)) = J;
+      }
+      x[start + i] = ok ? C(uv_in(0, i)) : C(kInvalidCoordinate);
+      y[start + i] = ok ? C(uv_in(1, i)) : C(kInvalidCoordinate);
+      valid[start + i] = ok ? 1 : 0;
+    }
   }
 }
 
@@ -137,6 +151,9 @@ class GridMapper {
   bool exact_;
   std::vector<int> nodes_u_, nodes_v_;
   std::vector<Node> nodes_;
+  /// row()'s scratch, sized once (a mapper serves one thread): per node column, the value and
+  /// d/du of x and y along the current row.
+  mutable std::vector<T> column_;
   std::vector<std::uint8_t> node_valid_;
   std::vector<std::uint8_t> tile_smooth_;  ///< per tile: 1 = interpolate, 0 = map exactly
 };
@@ -226,7 +243,9 @@ bool GridMapper<Out, In>::build(int step, double max_error_px) {
     nd.fv[1] = jacobian[4 * k + 3];
   }
   cross_derivatives();
-  return check_tiles(max_error_px);
+  const bool all_pass = check_tiles(max_error_px);
+  column_.resize(4 * nu);
+  return all_pass;
 }
 
 template <class Out, class In>
@@ -341,9 +360,20 @@ void GridMapper<Out, In>::row(int v, float* x, float* y, std::uint8_t* valid, T 
               nodes_v_.begin()) -
           1;
   j = std::clamp(j, 0, nv - 2);
-  const T t = (vv - T(nodes_v_[j])) / T(nodes_v_[j + 1] - nodes_v_[j]);
-  const Hermite<T> bt(t);
   const T hv = T(nodes_v_[j + 1] - nodes_v_[j]);
+  const Hermite<T> bt((vv - T(nodes_v_[j])) / hv);
+  // Per node column, for x and y: the value F and d/du D along this row (Hermite in v).
+  T* const col = column_.data();
+  for (int i = 0; i < nu; ++i) {
+    const Node& n0 = nodes_[node(i, j)];
+    const Node& n1 = nodes_[node(i, j + 1)];
+    for (int c = 0; c < 2; ++c) {
+      col[4 * i + c] =
+          bt.h0 * n0.f[c] + bt.h1 * n1.f[c] + hv * (bt.g0 * n0.fv[c] + bt.g1 * n1.fv[c]);
+      col[4 * i + 2 + c] =
+          bt.h0 * n0.fu[c] + bt.h1 * n1.fu[c] + hv * (bt.g0 * n0.fuv[c] + bt.g1 * n1.fuv[c]);
+    }
+  }
   for (int i = 0; i + 1 < nu; ++i) {
     // Columns of tile i; the first and last tiles also take the pixels beyond their nodes.
     const int u0 = i == 0 ? 0 : nodes_u_[i];
@@ -353,37 +383,20 @@ void GridMapper<Out, In>::row(int v, float* x, float* y, std::uint8_t* valid, T 
       exact_span(u0, u1, vv, du, x, y, valid);
       continue;
     }
-    // The patch restricted to this row is a cubic in s = (u + du - u_i) / h: its coefficients
-    // (Hermite along v on both edges, then the cubic through them), then Horner per pixel.
-    const T hu = T(nodes_u_[i + 1] - nodes_u_[i]);
-    const Node& n00 = nodes_[node(i, j)];
-    const Node& n10 = nodes_[node(i + 1, j)];
-    const Node& n01 = nodes_[node(i, j + 1)];
-    const Node& n11 = nodes_[node(i + 1, j + 1)];
+    // Along u the patch is the cubic p(s) = F_l + d_l s + (3 (F_r - F_l) - 2 d_l - d_r) s^2 +
+    // (2 (F_l - F_r) + d_l + d_r) s^3, d = h D, s = (u + du - u_i) / h; re-expanded in
+    // k = u - u0 as b0 + b1 k + b2 k^2 + b3 k^3 and evaluated in float by Horner.
+    const T h = T(nodes_u_[i + 1] - nodes_u_[i]), r = T(1) / h;
+    const T s0 = (T(u0) + du - T(nodes_u_[i])) * r;
     float coeff[2][4];
     for (int c = 0; c < 2; ++c) {
-      const T fl =
-          bt.h0 * n00.f[c] + bt.h1 * n01.f[c] + hv * (bt.g0 * n00.fv[c] + bt.g1 * n01.fv[c]);
-      const T fr =
-          bt.h0 * n10.f[c] + bt.h1 * n11.f[c] + hv * (bt.g0 * n10.fv[c] + bt.g1 * n11.fv[c]);
-      const T dl = hu * (bt.h0 * n00.fu[c] + bt.h1 * n01.fu[c] +
-                         hv * (bt.g0 * n00.fuv[c] + bt.g1 * n01.fuv[c]));
-      const T dr = hu * (bt.h0 * n10.fu[c] + bt.h1 * n11.fu[c] +
-                         hv * (bt.g0 * n10.fuv[c] + bt.g1 * n11.fuv[c]));
-      // p(s) = fl + dl s + (3 (fr - fl) - 2 dl - dr) s^2 + (2 (fl - fr) + dl + dr) s^3, taken
-      // about the tile's first pixel: s = s0 + k / hu, k = u - u0.
-      const T a0 = fl, a1 = dl, a2 = T(3) * (fr - fl) - T(2) * dl - dr,
-              a3 = T(2) * (fl - fr) + dl + dr;
-      const T s0 = (T(u0) + du - T(nodes_u_[i])) / hu, r = T(1) / hu;
-      // Re-expand in k: p = b0 + b1 k + b2 k^2 + b3 k^3.
-      const T b0 = a0 + s0 * (a1 + s0 * (a2 + s0 * a3));
-      const T b1 = (a1 + s0 * (T(2) * a2 + T(3) * s0 * a3)) * r;
-      const T b2 = (a2 + T(3) * s0 * a3) * r * r;
-      const T b3 = a3 * r * r * r;
-      coeff[c][0] = float(b0);
-      coeff[c][1] = float(b1);
-      coeff[c][2] = float(b2);
-      coeff[c][3] = float(b3);
+      const T fl = col[4 * i + c], fr = col[4 * (i + 1) + c];
+      const T dl = h * col[4 * i + 2 + c], dr = h * col[4 * (i + 1) + 2 + c];
+      const T a2 = T(3) * (fr - fl) - T(2) * dl - dr, a3 = T(2) * (fl - fr) + dl + dr;
+      coeff[c][0] = float(fl + s0 * (dl + s0 * (a2 + s0 * a3)));
+      coeff[c][1] = float((dl + s0 * (T(2) * a2 + T(3) * s0 * a3)) * r);
+      coeff[c][2] = float((a2 + T(3) * s0 * a3) * r * r);
+      coeff[c][3] = float(a3 * r * r * r);
     }
     for (int u = u0; u < u1; ++u) {
       const float k = float(u - u0);
