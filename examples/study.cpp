@@ -11,6 +11,8 @@
 //
 //   fishproj_study [--scenes N] [--seed S] [--lens NAME] [--noise-px P] [--noise-mm M]
 //                  [--json out.json] [--plots DIR]
+// Defaults: 10000 scenes, seed 1, lens mv_2p4mp_195, 5 px and 50 mm of noise (roughly what a
+// good crop network gets wrong), so that the projections' geometric differences show.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -46,6 +48,7 @@ using fishproj::examples::h36m::kNumJoints;
 using Joints = Eigen::Matrix<double, 3, kNumJoints>;
 using Pixels = Eigen::Matrix<double, 2, kNumJoints>;
 constexpr double kDeg = EIGEN_PI / 180.0;
+constexpr double kWideDeg = 120.0;  ///< where the paper sees PH fall behind
 
 struct Config {
   int scenes = 10000;
@@ -63,7 +66,8 @@ struct Method {
   std::string name;
   fishproj::MetricAccumulator all;
   fishproj::MpjaBins bins;
-  int failed = 0;   ///< scenes where the solver reported no pose (not scored)
+  fishproj::MetricAccumulator wide;  ///< the scenes with MPJA >= kWideDeg
+  int failed = 0;                    ///< scenes where the solver reported no pose (not scored)
   int reduced = 0;  ///< scenes whose box had to shrink for this model to see its side midpoints
 };
 
@@ -280,7 +284,9 @@ class Canvas {
   void save(const std::string& path) const {
     cv::Mat small;
     cv::resize(img_, small, cv::Size(kW / kScale, kH / kScale), 0, 0, cv::INTER_AREA);
-    if (!cv::imwrite(path, small)) throw std::runtime_error("cannot write " + path);
+    if (!cv::imwrite(path, small, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
+      throw std::runtime_error("cannot write " + path);
+    }
   }
 
  private:
@@ -308,7 +314,7 @@ class Canvas {
   /// Marker shape by series index, so that series stay apart in grey scale too.
   void marker(cv::Point p, std::size_t index, cv::Scalar color) {
     const int r = 6 * kScale;
-    switch (index % 4) {
+    switch (index % 5) {
       case 0:
         cv::circle(img_, p, r, color, cv::FILLED, cv::LINE_AA);
         break;
@@ -321,6 +327,10 @@ class Canvas {
         cv::fillConvexPoly(img_, tri, color, cv::LINE_AA);
         break;
       }
+      case 4:
+        cv::circle(img_, p, r, cv::Scalar(255, 255, 255), cv::FILLED, cv::LINE_AA);
+        cv::circle(img_, p, r, color, 2 * kScale, cv::LINE_AA);
+        break;
       default: {
         const std::vector<cv::Point> diamond{p + cv::Point(0, -r), p + cv::Point(r, 0),
                                              p + cv::Point(0, r), p + cv::Point(-r, 0)};
@@ -436,7 +446,7 @@ int main(int argc, char** argv) {
   Config cfg;
   CLI::App app{"Compare the crop projections (PH, EF, DS, CC, EC, hybrid) on synthetic people"};
   app.add_option("--scenes", cfg.scenes, "number of scenes")
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, 100000000))
       ->capture_default_str();
   app.add_option("--seed", cfg.seed, "random seed")->capture_default_str();
   app.add_option("--lens", cfg.lens, "embedded lens")->capture_default_str();
@@ -500,6 +510,7 @@ int main(int argc, char** argv) {
         }
         methods[m].all.add(outcomes[m].errors);
         methods[m].bins.add(stats.mpja_deg * kDeg, outcomes[m].errors);
+        if (stats.mpja_deg >= kWideDeg) methods[m].wide.add(outcomes[m].errors);
       }
       progress.update(i + 1);
     }
@@ -511,17 +522,20 @@ int main(int argc, char** argv) {
         "and %.3g mm, box margin %.2f; %.1f s\n",
         scenes.size(), static_cast<unsigned long long>(cfg.seed), cfg.lens.c_str(), size.x(),
         size.y(), cfg.noise_px, cfg.crop_size, cfg.noise_mm, cfg.box_margin, seconds);
-    std::printf("\n| Projection | MPJPE [mm] | A-MPJPE [mm] | PCK150 [%%] | A-PCK150 [%%] | n |\n");
-    std::printf("|---|---|---|---|---|---|\n");
-    for (const Method& m : methods) {
-      const auto s = m.all.summary();
-      std::printf("| %s | %.1f | %.1f | %.1f | %.1f | %zu |\n", m.name.c_str(), s.mpjpe, s.a_mpjpe,
-                  s.pck, s.a_pck, s.num_samples);
-    }
-    int wide = 0;
-    for (const SceneStats& s : scenes) wide += s.mpja_deg > 120;
-    std::printf("\n%d scenes span more than 120 deg (MPJA); boxes shrunk to the lens domain: %d;",
-                wide, boxes_fitted);
+    const auto table = [&](const char* title, auto summary_of) {
+      std::printf(
+          "\n%s\n\n| Projection | MPJPE [mm] | A-MPJPE [mm] | PCK150 [%%] | A-PCK150 [%%] "
+          "| n |\n|---|---|---|---|---|---|\n",
+          title);
+      for (const Method& m : methods) {
+        const fishproj::MetricSummary s = summary_of(m);
+        std::printf("| %s | %.1f | %.1f | %.1f | %.1f | %zu |\n", m.name.c_str(), s.mpjpe,
+                    s.a_mpjpe, s.pck, s.a_pck, s.num_samples);
+      }
+    };
+    table("All scenes", [](const Method& m) { return m.all.summary(); });
+    table("Scenes with MPJA >= 120 deg", [](const Method& m) { return m.wide.summary(); });
+    std::printf("\nBoxes shrunk to the lens domain: %d;", boxes_fitted);
     std::printf(" boxes shrunk for PH / CC to see the side midpoints: %d / %d\n",
                 methods[0].reduced, methods[3].reduced);
     for (const Method& m : methods) {
@@ -537,6 +551,7 @@ int main(int argc, char** argv) {
                        {"crop_size", cfg.crop_size}, {"units", "mm and percent"}};
       for (const Method& m : methods) {
         nlohmann::json j = summary_json(m.all.summary());
+        j["mpja_ge_120"] = summary_json(m.wide.summary());
         j["failed"] = m.failed;
         j["boxes_reduced"] = m.reduced;
         j["bins"] = nlohmann::json::array();

@@ -41,9 +41,10 @@ typename D::Scalar mpja(const Eigen::MatrixBase<D>& joints) {
 /// points, its four corners and four side midpoints (Box::corners(), Box::side_midpoints()),
 /// unprojected with the input camera. Radians. Computable at inference, it stands in for MPJA.
 ///
-/// On a fisheye image the widest pair is usually two opposite corners; the side midpoints are
-/// included because the crop's zoom is set by them and, for boxes far off the axis, they can
-/// span more than the corners.
+/// The widest pair is usually two opposite corners. The side midpoints are included because
+/// the crop's zoom is set by them, and because on a fisheye they can be the wider pair: when a
+/// box spans more than 180° of arc, its opposite corners wrap around and end up closer to each
+/// other than the midpoints of its long sides.
 /// \throws std::invalid_argument when the box is not finite or not of positive size, or the
 /// camera cannot unproject one of the eight points.
 template <class Camera>
