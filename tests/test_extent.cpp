@@ -85,6 +85,24 @@ TEST(Mbba, EquidistantInputAngleIsProportionalToRadius) {
   EXPECT_NEAR(mbba(camera, centred_box(640, 480, side, side)), expected, 1e-13);
 }
 
+// Why MBBA includes the side midpoints: a flat box whose side midpoints are 90 degrees off the
+// axis left and right (antipodal rays, 180 degrees) while its corners, 100 degrees off, wrap
+// around to 160.
+TEST(Mbba, SideMidpointsCanBeWiderThanCorners) {
+  const double f = 300;
+  const Equidistant<double> camera(Eigen::Vector4d(f, f, 640, 480));
+  const double a = f * 90 * kDeg, b = std::sqrt(std::pow(f * 100 * kDeg, 2) - a * a);
+  const Box box = centred_box(640, 480, a, b);
+  EXPECT_NEAR(mbba(camera, box), kPi, 1e-12);
+  Eigen::Matrix<double, 3, 4> corners;
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Vector3d ray;
+    ASSERT_TRUE(camera.unproject(box.corners()[k], ray));
+    corners.col(k) = ray;
+  }
+  EXPECT_NEAR(max_pairwise_angle(corners), 160 * kDeg, 1e-12);
+}
+
 TEST(Mbba, BadInputThrows) {
   const auto lens = examples::lens("mv_2p4mp_195").camera();
   EXPECT_THROW(mbba(lens, Box{0, 0, 0, 10}), std::invalid_argument);
