@@ -16,3 +16,23 @@ foreach(src IN LISTS FISHPROJ_EXAMPLE_SOURCES)
     target_link_libraries(fishproj_${name} PRIVATE fishproj::io)
   endif()
 endforeach()
+
+# Each example runs once on its embedded default input under ctest.
+if(FISHPROJ_BUILD_TESTS)
+  set(_out ${CMAKE_CURRENT_BINARY_DIR}/smoke)
+  file(MAKE_DIRECTORY ${_out})
+  set(_smoke_fov fishproj_fov)
+  set(_smoke_crops fishproj_crops --out ${_out}/crops.png)
+  set(_smoke_study fishproj_study --scenes 300 --json ${_out}/study.json --plots ${_out}/plots)
+  set(_smoke_convert fishproj_convert --from ${PROJECT_SOURCE_DIR}/tests/data/io/opencv_fisheye.yaml
+                     --to-model ds --out ${_out}/converted.json)
+  set(_smoke_calibrate fishproj_calibrate --out ${_out}/calibration.json
+                       --report ${_out}/calibration_report.png)
+  foreach(src IN LISTS FISHPROJ_EXAMPLE_SOURCES)
+    get_filename_component(name ${src} NAME_WE)
+    if(DEFINED _smoke_${name})
+      add_test(NAME example.${name} COMMAND ${_smoke_${name}})
+      set_tests_properties(example.${name} PROPERTIES TIMEOUT 600)
+    endif()
+  endforeach()
+endif()
