@@ -23,9 +23,11 @@ namespace fishproj {
 ///     \qquad \Theta = \{\mathbf{u} \mid |\varphi| \le \pi\}. \f]
 ///
 /// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$ or not finite), NaN or
-/// infinite inputs, and inputs outside \f$\Omega\f$ / \f$\Theta\f$ (which includes the
-/// origin). When false, the outputs (and requested Jacobians) are still written with the
-/// closed-form expressions evaluated at the input; they may be non-finite and must not be used.
+/// infinite inputs, inputs whose magnitude T cannot square with full precision (the origin
+/// among them; detail::point_norm2_in_range(), detail::image_norm2_in_range()), and inputs
+/// outside \f$\Omega\f$ / \f$\Theta\f$. When true, the outputs and Jacobians are finite.
+/// When false, the outputs (and requested Jacobians) are still written with the closed-form
+/// expressions evaluated at the input; they may be non-finite and must not be used.
 template <class T>
 class CentralCylindrical {
  public:
@@ -75,17 +77,17 @@ bool CentralCylindrical<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::M
   detail::write_pixel(params_, mx, my, uv);
 
   if (detail::wants(d_uv_d_point)) {
-    const T r2_inv = r_inv * r_inv;
-    const T my_r2 = my * r2_inv;
+    // Products ordered so that no intermediate overflows next to the poles of small points.
+    const T ex = x * r_inv, ez = z * r_inv, my_r = my * r_inv;
     Eigen::Matrix<T, 2, 3> d_m;
-    d_m << z * r2_inv, T(0), -x * r2_inv,  //
-        -x * my_r2, r_inv, -z * my_r2;
+    d_m << ez * r_inv, T(0), -ex * r_inv,  //
+        -ex * my_r, r_inv, -ez * my_r;
     detail::write_d_uv_d_point(params_, d_m, d_uv_d_point);
   }
   if (detail::wants(d_uv_d_params)) detail::write_d_uv_d_intrinsics(mx, my, d_uv_d_params);
 
-  return params_valid() && detail::is_finite(x) && detail::is_finite(y) && detail::is_finite(z) &&
-         r > detail::epsilon<T>() * sqrt(r2 + y * y);
+  const T d2 = r2 + y * y;
+  return params_valid() && detail::point_norm2_in_range(d2) && r > detail::epsilon<T>() * sqrt(d2);
 }
 
 template <class T>
@@ -107,8 +109,9 @@ bool CentralCylindrical<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::Ma
   ray(2) = cp * n;
 
   if (detail::wants(d_ray_d_uv) || detail::wants(d_ray_d_params)) {
-    // d(h n)/dh = n - h^2 n^3 = n^3, written without the cancellation at large |h|.
-    const T n3 = n * n * n, n3h = n3 * h;
+    // d(h n)/dh = n - h^2 n^3 = n^3, written without the cancellation at large |h|; n^3 h as
+    // n (n (n h)), which does not underflow before the result does.
+    const T n3 = n * n * n, n3h = n * (n * (n * h));
     Eigen::Matrix<T, 3, 2> d_ray_d_m;
     d_ray_d_m << cp * n, -sp * n3h,  //
         T(0), n3,                    //
@@ -118,7 +121,7 @@ bool CentralCylindrical<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::Ma
     if (detail::wants(d_ray_d_params))
       detail::assign(d_ray_d_params, detail::d_ray_d_intrinsics(params_, m, d_ray_d_m));
   }
-  return params_valid() && detail::is_finite(phi) && detail::is_finite(h) &&
+  return params_valid() && detail::is_finite(phi) && detail::image_norm2_in_range(h * h) &&
          abs(phi) <= T(EIGEN_PI);
 }
 

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <type_traits>
 
 namespace fishproj {
@@ -52,7 +53,7 @@ constexpr void check_jacobian_shape() {
 }
 
 /// isfinite for any scalar: unqualified so that ceres::isfinite(Jet) is found by ADL
-/// (it also checks the derivative part).
+/// (for a Jet it checks the scalar part).
 template <class T>
 inline bool is_finite(const T& x) {
   using std::isfinite;
@@ -73,6 +74,28 @@ inline T epsilon() {
   return T(Eigen::NumTraits<T>::epsilon());
 }
 
+/// True when n2, the squared norm of a 3D point, lies where every square a model forms from
+/// the point's coordinates, and every entry of its Jacobians, is a finite normal number:
+/// min / eps^2 <= n2 <= max * eps (for double |p| in [7e-139, 1e146], for float
+/// [1e-12, 6e15]). Outside it squares under- or overflow and a result would silently lose
+/// its precision or become infinite, so such points are invalid. False for NaN and Inf.
+template <class T>
+inline bool point_norm2_in_range(const T& n2) {
+  const T eps = epsilon<T>();
+  return n2 >= T(std::numeric_limits<T>::min()) / (eps * eps) &&
+         n2 <= T(std::numeric_limits<T>::max()) * eps;
+}
+
+/// True when r2, the squared norm of normalised image coordinates, is small enough for the
+/// terms formed from it, up to r2^2 and down to 1 / r^3 (in the DS Jacobian), to be finite
+/// normal numbers: r2 <= sqrt(max) (for double |m| <= 1e77, for float 4e9). False for NaN and
+/// Inf.
+template <class T>
+inline bool image_norm2_in_range(const T& r2) {
+  using std::sqrt;
+  return r2 <= sqrt(T(std::numeric_limits<T>::max()));
+}
+
 /// The square of the threshold below which a model switches to a series near a removable
 /// singularity: sqrt(eps), so that the first neglected term (of order threshold^3) is far
 /// below one ulp for float and double alike.
@@ -80,6 +103,51 @@ template <class T>
 inline T series_threshold_sq() {
   using std::sqrt;
   return sqrt(epsilon<T>());
+}
+
+/// The off-axis angle of a point, for the models whose image radius is a function of
+/// theta = atan2(rho, z), rho = sqrt(x^2 + y^2) (equidistant, Kannala-Brandt): g = theta / rho
+/// and what the derivative of g (x, y) needs, d(g x, g y)/d(x, y) = g I + w q q^T (and
+/// dg/dz = -1 / |p|^2). Where (rho / z)^2 < sqrt(eps) in front of the camera, g comes from the
+/// series g = (1 - t/3 + t^2/5) / z, t = rho^2 / z^2 (sqrt(rho^2) would give NaN derivatives
+/// at rho = 0, and z / |p|^2 - g cancels), q = (x, y) / z and w = (-2/3 + 4t/5) / z;
+/// elsewhere q = (x, y) / rho and w = z / |p|^2 - g. q keeps the Jacobian free of the 1 / rho^2
+/// that would overflow near the axis of small points.
+template <class T>
+struct OffAxis {
+  T g;       ///< theta / rho
+  T theta2;  ///< theta^2
+  T w;       ///< see above
+  T q0, q1;  ///< (x, y) / s, with s = z near the axis and s = rho elsewhere
+  T gs2;     ///< (g s)^2
+};
+
+template <class T>
+inline OffAxis<T> off_axis(const T& x, const T& y, const T& z) {
+  using std::atan2;
+  using std::sqrt;
+  const T rho2 = x * x + y * y, z2 = z * z;
+  OffAxis<T> a;
+  if (z > T(0) && rho2 < series_threshold_sq<T>() * z2) {
+    const T t = rho2 / z2;
+    const T z_inv = T(1) / z;
+    a.g = z_inv * (T(1) + t * (T(-1) / T(3) + t / T(5)));
+    a.w = z_inv * (T(-2) / T(3) + t * T(4) / T(5));
+    a.q0 = x * z_inv;
+    a.q1 = y * z_inv;
+    a.theta2 = a.g * a.g * rho2;
+    a.gs2 = (a.g * z) * (a.g * z);
+  } else {
+    const T rho = sqrt(rho2);
+    const T theta = atan2(rho, z);
+    a.g = theta / rho;
+    a.w = z / (rho2 + z2) - a.g;
+    a.q0 = x / rho;
+    a.q1 = y / rho;
+    a.theta2 = theta * theta;
+    a.gs2 = a.theta2;
+  }
+  return a;
 }
 
 /// Checks the four intrinsics every model starts with: fx, fy > 0, all finite.

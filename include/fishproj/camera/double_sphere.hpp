@@ -34,10 +34,15 @@ namespace fishproj {
 ///
 /// Validity: both functions return false when the parameters are out of range
 /// (\f$f_x, f_y \le 0\f$, \f$\xi \notin [-1, 1]\f$, \f$\alpha \notin [0, 1]\f$, or not finite),
-/// when an input coordinate is NaN or infinite, at the origin, or outside
-/// \f$\Omega\f$ / \f$\Theta\f$. When they return false the outputs (and requested Jacobians)
-/// are still written with the closed-form expressions evaluated at the input; they may be
-/// non-finite and must not be used.
+/// when an input coordinate is NaN or infinite, when its magnitude is beyond what T squares
+/// with full precision (the origin among them; detail::point_norm2_in_range(),
+/// detail::image_norm2_in_range()), or outside \f$\Omega\f$ / \f$\Theta\f$, less an ulp at
+/// their edges where the output or the Jacobian would be infinite (\f$n \le \epsilon d_1\f$;
+/// \f$1 - (2\alpha - 1) r^2 \le \epsilon\f$). \f$\Theta\f$ reaches slightly beyond the
+/// image of \f$\Omega\f$ (the paper's two bounds are not exact inverses): those pixels
+/// unproject to rays that project() rejects. When true, the outputs and Jacobians are finite.
+/// When false the outputs (and requested Jacobians) are still written with the closed-form
+/// expressions evaluated at the input; they may be non-finite and must not be used.
 ///
 /// \tparam T float, double, ceres::Jet, or any scalar with the usual operators.
 template <class T>
@@ -126,8 +131,10 @@ bool DoubleSphere<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::MatrixB
     detail::assign(d_uv_d_params, j);
   }
 
-  return params_valid() && detail::is_finite(x) && detail::is_finite(y) && detail::is_finite(z) &&
-         z > -projection_bound() * d1;
+  // Where n vanishes on the boundary (xi < 0 with alpha < 0.5, the image is unbounded there as
+  // a pinhole's at 90 degrees), n > eps d1 keeps uv and its Jacobians finite.
+  return params_valid() && detail::point_norm2_in_range(rho2 + z * z) &&
+         z > -projection_bound() * d1 && n > detail::epsilon<T>() * d1;
 }
 
 template <class T>
@@ -155,12 +162,13 @@ bool DoubleSphere<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBa
 
   if (detail::wants(d_ray_d_uv) || detail::wants(d_ray_d_params)) {
     // k as a function of (r2, mz): dk/dmz and dk/dr2 (mz held fixed).
-    const T dk_dmz = ((xi + mz / q) * den_k - num_k * T(2) * mz) / (den_k * den_k);
-    const T dk_dr2_partial = ((T(1) - xi * xi) / (T(2) * q) * den_k - num_k) / (den_k * den_k);
+    // Quotient rules divided through by the denominators (num_k / den_k = k, (1 - alpha^2 r2)
+    // / den = mz), so that no intermediate grows like r2^2 and overflows far out.
+    const T dk_dmz = (xi + mz / q - k * T(2) * mz) / den_k;
+    const T dk_dr2_partial = ((T(1) - xi * xi) / (T(2) * q) - k) / den_k;
     // mz as a function of r2: d/dr2 of (1 - alpha^2 r2) / (alpha s + 1 - alpha).
     const T ds_dr2 = -(T(2) * alpha - T(1)) / (T(2) * s);
-    const T dmz_dr2 =
-        (-alpha * alpha * den - (T(1) - alpha * alpha * r2) * alpha * ds_dr2) / (den * den);
+    const T dmz_dr2 = (-alpha * alpha - mz * alpha * ds_dr2) / den;
     const T dk_dr2 = dk_dr2_partial + dk_dmz * dmz_dr2;
     // ray = (k mx, k my, k mz - xi); d/dm through r2 = mx^2 + my^2.
     const T g0 = T(2) * m[0], g1 = T(2) * m[1];
@@ -175,9 +183,7 @@ bool DoubleSphere<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBa
       // xi: k depends on it directly; alpha: through mz.
       const T dk_dxi = (mz - xi * r2 / q) / den_k;
       const T ds_dalpha = -r2 / s;
-      const T dmz_dalpha = (-T(2) * alpha * r2 * den -
-                            (T(1) - alpha * alpha * r2) * (s + alpha * ds_dalpha - T(1))) /
-                           (den * den);
+      const T dmz_dalpha = (-T(2) * alpha * r2 - mz * (s + alpha * ds_dalpha - T(1))) / den;
       const T dk_dalpha = dk_dmz * dmz_dalpha;
       Eigen::Matrix<T, 3, kNumParams> j;
       j.template leftCols<4>() = detail::d_ray_d_intrinsics(params_, m, d_ray_d_m);
@@ -189,8 +195,10 @@ bool DoubleSphere<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBa
     }
   }
 
-  return params_valid() && detail::is_finite(m[0]) && detail::is_finite(m[1]) &&
-         (alpha <= T(0.5) || s2 >= T(0)) && detail::is_finite(ray(2));
+  // s2 > eps rather than >= 0 (r2 <= 1 / (2 alpha - 1)): on the rim itself d ray / d uv is
+  // infinite. ray(2) is NaN where mz^2 overflows (alpha near 0.5, huge r2).
+  return params_valid() && detail::image_norm2_in_range(r2) &&
+         (alpha <= T(0.5) || s2 > detail::epsilon<T>()) && detail::is_finite(ray(2));
 }
 
 }  // namespace fishproj

@@ -30,10 +30,13 @@ namespace fishproj {
 /// with \f$\sin\theta / \theta\f$ from its series where \f$\theta^2 < \sqrt{\epsilon}\f$.
 ///
 /// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$ or not finite), NaN or
-/// infinite inputs, the origin, and inputs outside \f$\Omega\f$ / \f$\Theta\f$ (the point
-/// straight behind the camera, \f$\theta = \pi\f$, is excluded: its image is a circle). When
-/// false, the outputs (and requested Jacobians) are still written with the closed-form
-/// expressions evaluated at the input; they may be non-finite and must not be used.
+/// infinite inputs, points whose magnitude T cannot square with full precision (the origin
+/// among them; see detail::point_norm2_in_range()), and inputs outside \f$\Omega\f$ /
+/// \f$\Theta\f$ (the points straight behind the camera, \f$\theta = \pi\f$, and those
+/// within \f$\epsilon \lVert \mathbf{p} \rVert\f$ of that axis are excluded: their image is
+/// the rim circle). When true, the outputs and Jacobians are finite. When false, the outputs
+/// (and requested Jacobians) are still written with the closed-form expressions evaluated at
+/// the input; they may be non-finite and must not be used.
 template <class T>
 class Equidistant {
  public:
@@ -73,43 +76,26 @@ bool Equidistant<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::MatrixBa
                              J1 d_uv_d_point, J2 d_uv_d_params) const {
   detail::check_jacobian_shape<2, 3, J1>();
   detail::check_jacobian_shape<2, kNumParams, J2>();
-  using std::atan2;
-  using std::sqrt;
   const T x = T(point(0)), y = T(point(1)), z = T(point(2));
   const T rho2 = x * x + y * y;
-  const T z2 = z * z;
-  const T d2 = rho2 + z2;
-
-  // g = theta / rho and h = (dg/dx) / x = (dg/dy) / y.
-  T g, h;
-  if (z > T(0) && rho2 < detail::series_threshold_sq<T>() * z2) {
-    // Series near the axis: sqrt(rho2) would give NaN derivatives at rho = 0, and
-    // (z / d^2 - g) / rho^2 cancels catastrophically.
-    const T t = rho2 / z2;
-    const T z_inv = T(1) / z;
-    g = z_inv * (T(1) + t * (T(-1) / T(3) + t / T(5)));
-    h = z_inv * z_inv * z_inv * (T(-2) / T(3) + t * T(4) / T(5));
-  } else {
-    const T rho = sqrt(rho2);
-    const T theta = atan2(rho, z);
-    g = theta / rho;
-    h = (z / d2 - g) / rho2;
-  }
-  const T mx = g * x, my = g * y;
+  const T d2 = rho2 + z * z;
+  const detail::OffAxis<T> a = detail::off_axis(x, y, z);  // g = theta / rho
+  const T mx = a.g * x, my = a.g * y;
   detail::write_pixel(params_, mx, my, uv);
 
   if (detail::wants(d_uv_d_point)) {
-    const T dg_dz = T(-1) / d2;
+    const T wq0 = a.w * a.q0, wq1 = a.w * a.q1;
     Eigen::Matrix<T, 2, 3> d_m;
-    d_m << g + x * x * h, x * y * h, x * dg_dz,  //
-        x * y * h, g + y * y * h, y * dg_dz;
+    d_m << a.g + wq0 * a.q0, wq0 * a.q1, -x / d2,  //
+        wq1 * a.q0, a.g + wq1 * a.q1, -y / d2;
     detail::write_d_uv_d_point(params_, d_m, d_uv_d_point);
   }
   if (detail::wants(d_uv_d_params)) detail::write_d_uv_d_intrinsics(mx, my, d_uv_d_params);
 
-  // theta < pi fails only on the negative axis (rho = 0, z < 0).
-  return params_valid() && detail::is_finite(x) && detail::is_finite(y) && detail::is_finite(z) &&
-         (rho2 > T(0) || z > T(0));
+  // theta < pi, with the points within eps |p| of the negative axis excluded: their image is
+  // the rim circle and their Jacobian ~ 1 / rho.
+  const T eps = detail::epsilon<T>();
+  return params_valid() && detail::point_norm2_in_range(d2) && (z > T(0) || rho2 > eps * eps * d2);
 }
 
 template <class T>

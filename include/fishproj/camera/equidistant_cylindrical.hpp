@@ -25,9 +25,11 @@ namespace fishproj {
 ///     \qquad \Theta = \{\mathbf{u} \mid |\varphi| \le \pi,\ |\psi| \le \pi / 2\}. \f]
 ///
 /// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$ or not finite), NaN or
-/// infinite inputs, and inputs outside \f$\Omega\f$ / \f$\Theta\f$ (which includes the
-/// origin). When false, the outputs (and requested Jacobians) are still written with the
-/// closed-form expressions evaluated at the input; they may be non-finite and must not be used.
+/// infinite inputs, points whose magnitude T cannot square with full precision (the origin
+/// among them; detail::point_norm2_in_range()), and inputs outside \f$\Omega\f$ /
+/// \f$\Theta\f$. When true, the outputs and Jacobians are finite. When false, the outputs (and
+/// requested Jacobians) are still written with the closed-form expressions evaluated at the
+/// input; they may be non-finite and must not be used.
 template <class T>
 class EquidistantCylindrical {
  public:
@@ -78,17 +80,18 @@ bool EquidistantCylindrical<T>::project(const Eigen::MatrixBase<D1>& point,
   detail::write_pixel(params_, mx, my, uv);
 
   if (detail::wants(d_uv_d_point)) {
-    const T r2_inv = T(1) / r2;
-    const T c = -y / (r * d2);  // dpsi/dr / r
+    // dpsi/dr = -y / d2, dr/dx = x / r; products ordered so that no intermediate overflows
+    // next to the poles of small or large points.
+    const T r_inv = T(1) / r;
+    const T ex = x * r_inv, ez = z * r_inv, c = -y / d2;
     Eigen::Matrix<T, 2, 3> d_m;
-    d_m << z * r2_inv, T(0), -x * r2_inv,  //
-        x * c, r / d2, z * c;
+    d_m << ez * r_inv, T(0), -ex * r_inv,  //
+        ex * c, r / d2, ez * c;
     detail::write_d_uv_d_point(params_, d_m, d_uv_d_point);
   }
   if (detail::wants(d_uv_d_params)) detail::write_d_uv_d_intrinsics(mx, my, d_uv_d_params);
 
-  return params_valid() && detail::is_finite(x) && detail::is_finite(y) && detail::is_finite(z) &&
-         r > detail::epsilon<T>() * sqrt(d2);
+  return params_valid() && detail::point_norm2_in_range(d2) && r > detail::epsilon<T>() * sqrt(d2);
 }
 
 template <class T>

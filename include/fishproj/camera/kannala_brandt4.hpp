@@ -36,9 +36,14 @@ namespace fishproj {
 /// second-order series around the centre is used.
 ///
 /// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$ or any parameter not
-/// finite), NaN or infinite inputs, the origin, and inputs outside \f$\Omega\f$ / \f$\Theta\f$.
-/// When false, the outputs (and requested Jacobians) are still written with the closed-form
-/// expressions evaluated at the input; they may be non-finite and must not be used.
+/// finite), NaN or infinite inputs, points whose magnitude T cannot square with full precision
+/// (the origin among them; see detail::point_norm2_in_range()), points within
+/// \f$\epsilon \lVert \mathbf{p} \rVert\f$ of the negative axis, and inputs outside
+/// \f$\Omega\f$ / \f$\Theta\f$. The projection is valid beyond a fold of the polynomial
+/// (where it is no longer one-to-one), the unprojection only before it. When true, the outputs
+/// and Jacobians are finite. When false, the outputs (and requested Jacobians) are still
+/// written with the closed-form expressions evaluated at the input; they may be non-finite and
+/// must not be used.
 template <class T>
 class KannalaBrandt4 {
  public:
@@ -91,41 +96,26 @@ bool KannalaBrandt4<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::Matri
                                 J1 d_uv_d_point, J2 d_uv_d_params) const {
   detail::check_jacobian_shape<2, 3, J1>();
   detail::check_jacobian_shape<2, kNumParams, J2>();
-  using std::atan2;
-  using std::sqrt;
   const T x = T(point(0)), y = T(point(1)), z = T(point(2));
   const T rho2 = x * x + y * y;
-  const T z2 = z * z;
-  const T d2 = rho2 + z2;
-
-  // g = theta / rho and h = (dg/dx) / x, as in the equidistant model.
-  T g, h;
-  if (z > T(0) && rho2 < detail::series_threshold_sq<T>() * z2) {
-    // Series near the axis: sqrt(rho2) would give NaN derivatives at rho = 0.
-    const T t = rho2 / z2;
-    const T z_inv = T(1) / z;
-    g = z_inv * (T(1) + t * (T(-1) / T(3) + t / T(5)));
-    h = z_inv * z_inv * z_inv * (T(-2) / T(3) + t * T(4) / T(5));
-  } else {
-    const T rho = sqrt(rho2);
-    const T theta = atan2(rho, z);
-    g = theta / rho;
-    h = (z / d2 - g) / rho2;
-  }
-  const T theta2 = g * g * rho2;
+  const T d2 = rho2 + z * z;
+  const detail::OffAxis<T> a = detail::off_axis(x, y, z);  // as in the equidistant model
+  const T g = a.g, theta2 = a.theta2;
   const T p = poly(theta2);
   const T big_g = g * p;  // theta_d / rho
   const T mx = big_g * x, my = big_g * y;
   detail::write_pixel(params_, mx, my, uv);
 
   if (detail::wants(d_uv_d_point)) {
-    // dtheta2/dx = x * 2 g z / d2, dtheta2/dz = -2 g rho2 / d2 (theta2 = theta^2).
+    // d(big_g (x, y))/d(x, y) = big_g I + big_w q q^T, from dtheta2/d(x, y) = 2 (g s)^2 z q /
+    // (s d2) and dtheta2/dz = -2 theta2 / d2 (theta2 = theta^2, q = (x, y) / s).
     const T dp = poly_dt(theta2);
-    const T big_h = h * p + g * dp * T(2) * g * z / d2;
-    const T dg_dz = -p / d2 - g * dp * T(2) * g * rho2 / d2;
+    const T big_w = a.w * p + T(2) * a.gs2 * z * dp / d2;
+    const T dg_dz = -(p + T(2) * theta2 * dp) / d2;
+    const T wq0 = big_w * a.q0, wq1 = big_w * a.q1;
     Eigen::Matrix<T, 2, 3> d_m;
-    d_m << big_g + x * x * big_h, x * y * big_h, x * dg_dz,  //
-        x * y * big_h, big_g + y * y * big_h, y * dg_dz;
+    d_m << big_g + wq0 * a.q0, wq0 * a.q1, x * dg_dz,  //
+        wq1 * a.q0, big_g + wq1 * a.q1, y * dg_dz;
     detail::write_d_uv_d_point(params_, d_m, d_uv_d_point);
   }
   if (detail::wants(d_uv_d_params)) {
@@ -138,8 +128,9 @@ bool KannalaBrandt4<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::Matri
     detail::assign(d_uv_d_params, j);
   }
 
-  return params_valid() && detail::is_finite(x) && detail::is_finite(y) && detail::is_finite(z) &&
-         (rho2 > T(0) || z > T(0));
+  // theta < pi, without the points within eps |p| of the negative axis (as the equidistant).
+  const T eps = detail::epsilon<T>();
+  return params_valid() && detail::point_norm2_in_range(d2) && (z > T(0) || rho2 > eps * eps * d2);
 }
 
 template <class T>
@@ -192,7 +183,8 @@ bool KannalaBrandt4<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::Matrix
     const T t = theta * theta;
     const T df = poly(t) + T(2) * t * poly_dt(t);  // d theta_d / d theta
     const T residual = theta * poly(t) - theta_d;
-    ok = ok && df > T(0) && theta >= T(0) && theta < T(EIGEN_PI) &&
+    // df > eps rather than > 0: at the fold itself d ray / d uv is infinite.
+    ok = ok && df > detail::epsilon<T>() && theta >= T(0) && theta < T(EIGEN_PI) &&
          abs(residual) <= T(64) * detail::epsilon<T>() * (T(1) + theta_d);
     const T st = sin(theta), ct = cos(theta);
     const T dtheta_dtd = T(1) / df;

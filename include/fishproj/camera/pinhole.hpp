@@ -24,7 +24,11 @@ namespace fishproj {
 ///
 /// Validity: both functions return false when the parameters are out of range
 /// (\f$f_x, f_y \le 0\f$ or any parameter not finite), when an input coordinate is NaN or
-/// infinite, or when the input is outside the domain above. When they return false the outputs
+/// infinite, when the input's magnitude is beyond what T represents with full precision
+/// (\f$\lVert\mathbf{p}\rVert^2\f$ outside detail::point_norm2_in_range(), for double
+/// \f$7\cdot10^{-139} \le \lVert\mathbf{p}\rVert \le 10^{146}\f$;
+/// \f$m_x^2 + m_y^2\f$ outside detail::image_norm2_in_range()), or when the input is outside
+/// the domain above. When true, the outputs and Jacobians are finite. When false the outputs
 /// (and any requested Jacobians) are still written with the closed-form expressions evaluated
 /// at the input; they may be non-finite and must not be used.
 ///
@@ -82,8 +86,8 @@ bool Pinhole<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::MatrixBase<D
   }
   if (detail::wants(d_uv_d_params)) detail::write_d_uv_d_intrinsics(mx, my, d_uv_d_params);
 
-  return params_valid() && detail::is_finite(x) && detail::is_finite(y) && detail::is_finite(z) &&
-         z > detail::epsilon<T>() * sqrt(x * x + y * y + z * z);
+  const T d2 = x * x + y * y + z * z;
+  return params_valid() && detail::point_norm2_in_range(d2) && z > detail::epsilon<T>() * sqrt(d2);
 }
 
 template <class T>
@@ -94,25 +98,28 @@ bool Pinhole<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBase<D2
   detail::check_jacobian_shape<3, kNumParams, J2>();
   using std::sqrt;
   const Eigen::Matrix<T, 2, 1> m = detail::normalized(params_, uv);
-  const T n = T(1) / sqrt(m[0] * m[0] + m[1] * m[1] + T(1));
+  const T r2 = m[0] * m[0] + m[1] * m[1];
+  const T n = T(1) / sqrt(r2 + T(1));
   ray(0) = m[0] * n;
   ray(1) = m[1] * n;
   ray(2) = n;
 
   if (detail::wants(d_ray_d_uv) || detail::wants(d_ray_d_params)) {
     // d(m, 1)/|(m, 1)| / dm = n [I; 0] - n^3 (m, 1) m^T, with n - n^3 mx^2 = n^3 (my^2 + 1)
-    // written without the cancellation that costs digits far off the axis.
-    const T n3 = n * n * n;
+    // written without the cancellation that costs digits far off the axis, and n^3 applied
+    // as n (n^2 ...) so that it does not underflow there.
+    const T n2 = n * n;
+    const T mxy = -n2 * m[0] * m[1];
     Eigen::Matrix<T, 3, 2> d_ray_d_m;
-    d_ray_d_m << n3 * (m[1] * m[1] + T(1)), -n3 * m[0] * m[1],  //
-        -n3 * m[0] * m[1], n3 * (m[0] * m[0] + T(1)),           //
-        -n3 * m[0], -n3 * m[1];
+    d_ray_d_m << n * (n2 * (m[1] * m[1] + T(1))), n * mxy,  //
+        n * mxy, n * (n2 * (m[0] * m[0] + T(1))),           //
+        -n * (n2 * m[0]), -n * (n2 * m[1]);
     if (detail::wants(d_ray_d_uv))
       detail::assign(d_ray_d_uv, detail::d_ray_d_uv_from_m(params_, d_ray_d_m));
     if (detail::wants(d_ray_d_params))
       detail::assign(d_ray_d_params, detail::d_ray_d_intrinsics(params_, m, d_ray_d_m));
   }
-  return params_valid() && detail::is_finite(m[0]) && detail::is_finite(m[1]);
+  return params_valid() && detail::image_norm2_in_range(r2);
 }
 
 }  // namespace fishproj
