@@ -2,18 +2,21 @@
 // What every camera model accepts and rejects, in float and double: the origin, NaN and Inf,
 // parameters out of range, inputs just inside and just outside the domain; a valid flag never
 // comes with a non-finite or inaccurate output, whatever the input's magnitude. And the
-// AnyCamera wrapper: the same numbers as the models, and clear errors from its factory.
+// AnyCamera wrapper: the same numbers as the models, and clear errors from its factory and
+// for parameter Jacobians of the wrong shape.
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
 #include <cmath>
 #include <fishproj/fishproj.hpp>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "camera_test_utils.hpp"
+#include "lenses.hpp"
 
 namespace fishproj::test {
 namespace {
@@ -314,6 +317,123 @@ TYPED_TEST(CameraValidity, ValidNeverComesWithANonFiniteOrInaccurateOutput) {
   // The fuzzing reached valid inputs of both kinds (not only rejections).
   EXPECT_GT(valid_project, 1000);
   EXPECT_GT(valid_unproject, 1000);
+}
+
+// ---- AnyCamera -------------------------------------------------------------------------------
+
+template <class Model>
+class AnyCameraWraps : public ::testing::Test {};
+TYPED_TEST_SUITE(AnyCameraWraps, AllModels);
+
+/// from_name() builds every model; the wrapper then gives exactly the model's numbers, with
+/// fixed, dynamic and row-major-map Jacobians.
+TYPED_TEST(AnyCameraWraps, TheSameNumbersAsTheModel) {
+  using Model = TypeParam;
+  using T = typename Model::Scalar;
+  using Any = AnyCamera<T>;
+  constexpr int kN = Model::kNumParams;
+  Rng rng(13);
+  for (const auto& k : SpecOf<Model>::param_sets()) {
+    const Model cam(k.template cast<T>());
+    const Any any = Any::from_name(Model::kName, typename Any::ParamsX(cam.params()));
+    EXPECT_EQ(any.name(), Model::kName);
+    EXPECT_EQ(any.num_params(), kN);
+    EXPECT_EQ(any.params(), typename Any::ParamsX(cam.params()));
+    EXPECT_TRUE(any.params_valid());
+    ASSERT_NE(any.template get_if<Model>(), nullptr);
+    EXPECT_EQ(any.template get_if<Model>()->params(), cam.params());
+    const Any wrapped = cam;  // implicit from a model
+    EXPECT_EQ(wrapped.name(), Model::kName);
+    for (int i = 0; i < 20; ++i) {
+      const Eigen::Matrix<T, 3, 1> p = sample_point<Model>(rng, k, Band::kAll).template cast<T>();
+      Eigen::Matrix<T, 2, 1> uv, uv_any;
+      Eigen::Matrix<T, 2, 3> d_p, d_p_any;
+      Eigen::Matrix<T, 2, kN> d_k;
+      Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> d_k_any;
+      ASSERT_TRUE(cam.project(p, uv, &d_p, &d_k));
+      ASSERT_TRUE(any.project(p, uv_any, &d_p_any, &d_k_any));
+      EXPECT_EQ(uv_any, uv);
+      EXPECT_EQ(d_p_any, d_p);
+      EXPECT_EQ(d_k_any, d_k);
+      T raw[2 * kN];
+      Eigen::Map<Eigen::Matrix<T, 2, Eigen::Dynamic, Eigen::RowMajor>> map_k(raw, 2, kN);
+      ASSERT_TRUE(any.project(p, uv_any, static_cast<Eigen::Matrix<T, 2, 3>*>(nullptr), &map_k));
+      EXPECT_EQ((Eigen::Matrix<T, 2, kN>(map_k)), d_k);
+      ASSERT_TRUE(any.project(p, uv_any));
+      EXPECT_EQ(uv_any, uv);
+
+      Eigen::Matrix<T, 3, 1> ray, ray_any;
+      Eigen::Matrix<T, 3, 2> d_uv, d_uv_any;
+      Eigen::Matrix<T, 3, kN> d_rk;
+      Eigen::Matrix<T, 3, Eigen::Dynamic> d_rk_any;
+      ASSERT_TRUE(cam.unproject(uv, ray, &d_uv, &d_rk));
+      ASSERT_TRUE(any.unproject(uv, ray_any, &d_uv_any, &d_rk_any));
+      EXPECT_EQ(ray_any, ray);
+      EXPECT_EQ(d_uv_any, d_uv);
+      EXPECT_EQ(d_rk_any, d_rk);
+    }
+    // Invalid inputs stay invalid through the wrapper.
+    Eigen::Matrix<T, 2, 1> uv;
+    EXPECT_FALSE(any.project(Eigen::Matrix<T, 3, 1>::Zero().eval(), uv));
+  }
+}
+
+/// "what went wrong" in the message, for every mistake from_name() and the Jacobians catch.
+void expect_invalid_argument(const std::function<void()>& f,
+                             const std::vector<std::string>& fragments) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    for (const auto& fragment : fragments) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos)
+          << "'" << e.what() << "' lacks '" << fragment << "'";
+    }
+  }
+}
+
+TEST(AnyCameraFactory, WrongNameOrParameterCountIsAClearError) {
+  using Any = AnyCamera<double>;
+  const Any::ParamsX four = Eigen::Vector4d(300, 300, 320, 240);
+  for (const std::string name : {"fisheye", "DS", "", "pinhole "}) {
+    expect_invalid_argument([&] { Any::from_name(name, four); },
+                            {"unknown camera model '" + name + "'", "'pinhole'", "'equidistant'",
+                             "'ds'", "'cc'", "'ec'", "'kb4'"});
+  }
+  expect_invalid_argument([&] { Any::from_name("ds", four); },
+                          {"'ds'", "takes 6 parameters", "got 4"});
+  expect_invalid_argument([&] { Any::from_name("pinhole", Any::ParamsX(0)); },
+                          {"'pinhole'", "takes 4 parameters", "got 0"});
+  expect_invalid_argument([&] { Any::from_name("kb4", Eigen::VectorXd::Ones(9)); },
+                          {"'kb4'", "takes 8 parameters", "got 9"});
+  // Every name with its own count works.
+  for (const auto& [name, n] : std::vector<std::pair<std::string, int>>{
+           {"pinhole", 4}, {"equidistant", 4}, {"ds", 6}, {"cc", 4}, {"ec", 4}, {"kb4", 8}}) {
+    Any::ParamsX k = Any::ParamsX::Zero(n);
+    k.head<4>() << 300, 300, 320, 240;
+    EXPECT_EQ(Any::from_name(name, k).name(), name);
+  }
+}
+
+TEST(AnyCameraFactory, AParameterJacobianOfTheWrongShapeIsAClearError) {
+  const auto any = AnyCamera<double>::from_name("ds", examples::lens("mv_2p4mp_195").params());
+  Eigen::Vector2d uv;
+  Eigen::Vector3d ray;
+  double raw[3 * 8];
+  Eigen::Map<Eigen::Matrix<double, 2, Eigen::Dynamic, Eigen::RowMajor>> too_small(raw, 2, 4);
+  expect_invalid_argument(
+      [&] {
+        any.project(Eigen::Vector3d(0.1, 0.2, 1), uv,
+                    static_cast<Eigen::Matrix<double, 2, 3>*>(nullptr), &too_small);
+      },
+      {"parameter Jacobian is 2x4", "'ds' needs 2x6"});
+  Eigen::Map<Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> too_large(raw, 3, 8);
+  expect_invalid_argument(
+      [&] {
+        any.unproject(Eigen::Vector2d(900, 600), ray,
+                      static_cast<Eigen::Matrix<double, 3, 2>*>(nullptr), &too_large);
+      },
+      {"parameter Jacobian is 3x8", "'ds' needs 3x6"});
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <variant>
 
@@ -26,7 +27,7 @@ namespace fishproj {
 ///
 /// Point Jacobians have the fixed shapes of the models (2x3, 3x2); parameter Jacobians are
 /// dynamic (2 x num_params(), 3 x num_params()) and are resized when they point to a resizable
-/// matrix.
+/// matrix; a map or block of another shape throws std::invalid_argument.
 template <class T>
 class AnyCamera {
  public:
@@ -114,10 +115,20 @@ std::string any_camera_names() {
 }
 
 /// Runs a model's function with a fixed-size parameter Jacobian, then copies it out into the
-/// caller's dynamic one.
+/// caller's dynamic one: resized when it is a matrix, checked when it is a map or a block.
+/// \throws std::invalid_argument when a map or block has the wrong shape.
 template <int Rows, class Model, class J2, class F>
 bool with_param_jacobian(J2 out, F&& f) {
   if (!wants(out)) return f(nullptr);
+  using Out = std::remove_cv_t<std::remove_pointer_t<J2>>;
+  if constexpr (!std::is_base_of_v<Eigen::PlainObjectBase<Out>, Out>) {
+    if (out->rows() != Rows || out->cols() != Model::kNumParams) {
+      throw std::invalid_argument("fishproj::AnyCamera: the parameter Jacobian is " +
+                                  std::to_string(out->rows()) + "x" + std::to_string(out->cols()) +
+                                  ", model '" + Model::kName + "' needs " + std::to_string(Rows) +
+                                  "x" + std::to_string(Model::kNumParams));
+    }
+  }
   Eigen::Matrix<typename Model::Scalar, Rows, Model::kNumParams> j;
   const bool ok = f(&j);
   *out = j;
