@@ -18,6 +18,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
+#include <limits>
 
 #include "fishproj/camera/central_cylindrical.hpp"
 #include "fishproj/camera/common.hpp"
@@ -82,9 +84,19 @@ struct Intrinsics {
   }
 };
 
+/// common.hpp's point_norm2_in_range(): min / eps^2 <= n2 <= max * eps (false for NaN).
 template <class T>
-inline Mask<T> all_finite(const Pack<T>& x, const Pack<T>& y, const Pack<T>& z) {
-  return isfinite(x) & isfinite(y) & isfinite(z);
+inline Mask<T> point_norm2_in_range(const Pack<T>& n2) {
+  const T eps = epsilon<T>();
+  return (n2 >= Pack<T>(T(std::numeric_limits<T>::min()) / (eps * eps))) &
+         (n2 <= Pack<T>(T(std::numeric_limits<T>::max()) * eps));
+}
+
+/// common.hpp's image_norm2_in_range(): r2 <= sqrt(max) (false for NaN).
+template <class T>
+inline Mask<T> image_norm2_in_range(const Pack<T>& r2) {
+  using std::sqrt;
+  return r2 <= Pack<T>(sqrt(T(std::numeric_limits<T>::max())));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -108,7 +120,8 @@ struct Kernel<Pinhole<T>> {
       k.d_uv_d_point(z_inv, zero, -mx * z_inv, zero, z_inv, -my * z_inv, j);
     }
     const P xx = x * x, yy = y * y, zz = z * z;
-    return all_finite(x, y, z) & (z > P(eps) * sqrt(xx + yy + zz));
+    const P d2 = xx + yy + zz;
+    return point_norm2_in_range(d2) & (z > P(eps) * sqrt(d2));
   }
 
   template <bool kJac>
@@ -116,16 +129,18 @@ struct Kernel<Pinhole<T>> {
     P mx, my;
     k.normalized(uv, mx, my);
     const P mxx = mx * mx, myy = my * my;
-    const P n = T(1) / sqrt(mxx + myy + T(1));
+    const P r2 = mxx + myy;
+    const P n = T(1) / sqrt(r2 + T(1));
     ray[0] = mx * n;
     ray[1] = my * n;
     ray[2] = n;
     if constexpr (kJac) {
-      const P n3 = n * n * n;
-      const P mxy = -n3 * mx * my;
-      k.d_ray_d_uv(n3 * (myy + T(1)), mxy, mxy, n3 * (mxx + T(1)), -n3 * mx, -n3 * my, j);
+      const P n2 = n * n;
+      const P mxy = -n2 * mx * my;
+      k.d_ray_d_uv(n * (n2 * (myy + T(1))), n * mxy, n * mxy, n * (n2 * (mxx + T(1))),
+                   -n * (n2 * mx), -n * (n2 * my), j);
     }
-    return isfinite(mx) & isfinite(my);
+    return image_norm2_in_range(r2);
   }
 };
 
@@ -138,6 +153,7 @@ struct Kernel<DoubleSphere<T>> {
   T xi, alpha, one_minus_alpha, minus_w2, xi_one_minus_alpha, two_alpha_minus_one;
   T alpha_sq, minus_alpha_sq, one_minus_xi_sq;
   bool alpha_le_half;
+  T eps = epsilon<T>();
 
   explicit Kernel(const DoubleSphere<T>& model)
       : k(model),
@@ -174,7 +190,7 @@ struct Kernel<DoubleSphere<T>> {
       k.d_uv_d_point(n_inv - mx * x * c_n, -mx * y * c_n, -mx * e * n_inv,  //
                      -my * x * c_n, n_inv - my * y * c_n, -my * e * n_inv, j);
     }
-    return all_finite(x, y, z) & (z > P(minus_w2) * d1);
+    return point_norm2_in_range(rho2 + zz) & (z > P(minus_w2) * d1) & (n > P(eps) * d1);
   }
 
   template <bool kJac>
@@ -197,11 +213,10 @@ struct Kernel<DoubleSphere<T>> {
     ray[1] = k_ * my;
     ray[2] = k_ * mz - P(xi);
     if constexpr (kJac) {
-      const P den_k2 = den_k * den_k;
-      const P dk_dmz = ((P(xi) + mz / q) * den_k - num_k * T(2) * mz) / den_k2;
-      const P dk_dr2_partial = (P(one_minus_xi_sq) / (T(2) * q) * den_k - num_k) / den_k2;
+      const P dk_dmz = (P(xi) + mz / q - k_ * T(2) * mz) / den_k;
+      const P dk_dr2_partial = (P(one_minus_xi_sq) / (T(2) * q) - k_) / den_k;
       const P ds_dr2 = P(-two_alpha_minus_one) / (T(2) * s);
-      const P dmz_dr2 = (P(minus_alpha_sq) * den - num_mz * P(alpha) * ds_dr2) / (den * den);
+      const P dmz_dr2 = (P(minus_alpha_sq) - mz * P(alpha) * ds_dr2) / den;
       const P dk_dr2 = dk_dr2_partial + dk_dmz * dmz_dr2;
       const P g0 = T(2) * mx, g1 = T(2) * my;
       const P dz_dr2 = dk_dr2 * mz + k_ * dmz_dr2;
@@ -209,7 +224,7 @@ struct Kernel<DoubleSphere<T>> {
                    my * dk_dr2 * g0, k_ + my * dk_dr2 * g1,  //
                    dz_dr2 * g0, dz_dr2 * g1, j);
     }
-    return isfinite(mx) & isfinite(my) & (Mask<T>::all(alpha_le_half) | (s2 >= P(T(0)))) &
+    return image_norm2_in_range(r2) & (Mask<T>::all(alpha_le_half) | (s2 > P(eps))) &
            isfinite(ray[2]);
   }
 };
@@ -234,12 +249,12 @@ struct Kernel<CentralCylindrical<T>> {
     const P mx = atan2(x, z), my = y * r_inv;
     k.pixel(mx, my, uv);
     if constexpr (kJac) {
-      const P r2_inv = r_inv * r_inv;
-      const P my_r2 = my * r2_inv;
-      k.d_uv_d_point(z * r2_inv, P(T(0)), -x * r2_inv, -x * my_r2, r_inv, -z * my_r2, j);
+      const P ex = x * r_inv, ez = z * r_inv, my_r = my * r_inv;
+      k.d_uv_d_point(ez * r_inv, P(T(0)), -ex * r_inv, -ex * my_r, r_inv, -ez * my_r, j);
     }
     const P yy = y * y;
-    return all_finite(x, y, z) & (r > P(eps) * sqrt(r2 + yy));
+    const P d2 = r2 + yy;
+    return point_norm2_in_range(d2) & (r > P(eps) * sqrt(d2));
   }
 
   template <bool kJac>
@@ -254,10 +269,10 @@ struct Kernel<CentralCylindrical<T>> {
     ray[1] = h * n;
     ray[2] = cp * n;
     if constexpr (kJac) {
-      const P n3 = n * n * n, n3h = n3 * h;
+      const P n3 = n * n * n, n3h = n * (n * (n * h));
       k.d_ray_d_uv(cp * n, -sp * n3h, P(T(0)), n3, -sp * n, -cp * n3h, j);
     }
-    return isfinite(phi) & isfinite(h) & (abs(phi) <= P(T(EIGEN_PI)));
+    return isfinite(phi) & image_norm2_in_range(hh) & (abs(phi) <= P(T(EIGEN_PI)));
   }
 };
 
@@ -282,11 +297,11 @@ struct Kernel<EquidistantCylindrical<T>> {
     const P mx = atan2(x, z), my = atan2(y, r);
     k.pixel(mx, my, uv);
     if constexpr (kJac) {
-      const P r2_inv = T(1) / r2;
-      const P c = -y / (r * d2);
-      k.d_uv_d_point(z * r2_inv, P(T(0)), -x * r2_inv, x * c, r / d2, z * c, j);
+      const P r_inv = T(1) / r;
+      const P ex = x * r_inv, ez = z * r_inv, c = -y / d2;
+      k.d_uv_d_point(ez * r_inv, P(T(0)), -ex * r_inv, ex * c, r / d2, ez * c, j);
     }
-    return all_finite(x, y, z) & (r > P(eps) * sqrt(d2));
+    return point_norm2_in_range(d2) & (r > P(eps) * sqrt(d2));
   }
 
   template <bool kJac>

@@ -15,33 +15,43 @@
 
 namespace fishproj::detail::simd {
 
-/// The polar start of the equidistant and KB4 projections: rho^2 = x^2 + y^2,
-/// d^2 = rho^2 + z^2, g = theta / rho and h = (dg/dx) / x for theta = atan2(rho, z), with the
-/// models' on-axis series (equidistant.hpp) where (rho / z)^2 < sqrt(eps); returns the
-/// validity of the point (finite, not on the negative axis).
-template <class T, bool kWithH>
-inline Mask<T> theta_over_rho(const Pack<T> (&point)[3], Pack<T>& rho2, Pack<T>& d2, Pack<T>& g,
-                              Pack<T>& h) {
+/// The polar start of the equidistant and KB4 projections, common.hpp's off_axis() with both
+/// of its branches and a select: g = theta / rho for theta = atan2(rho, z), w and q for the
+/// Jacobian d(g x, g y)/d(x, y) = g I + w q q^T, theta^2 and (g s)^2, from the on-axis series
+/// where (rho / z)^2 < sqrt(eps); rho2 = x^2 + y^2 and d2 = rho2 + z^2. Returns the validity
+/// of the point as the models' project (magnitude in range, not within eps |p| of the negative
+/// axis).
+template <class T>
+struct OffAxisPack {
+  Pack<T> rho2, d2, g, theta2, w, q0, q1, gs2;
+};
+
+template <class T, bool kJac>
+inline Mask<T> off_axis(const Pack<T> (&point)[3], OffAxisPack<T>& a) {
   using P = Pack<T>;
   const P &x = point[0], &y = point[1], &z = point[2];
   const P xx = x * x, yy = y * y;
-  rho2 = xx + yy;
+  a.rho2 = xx + yy;
   const P z2 = z * z;
-  d2 = rho2 + z2;
-  const Mask<T> series = (z > P(T(0))) & (rho2 < P(series_threshold_sq<T>()) * z2);
-  const P t = rho2 / z2;
+  a.d2 = a.rho2 + z2;
+  const Mask<T> series = (z > P(T(0))) & (a.rho2 < P(series_threshold_sq<T>()) * z2);
+  const P t = a.rho2 / z2;
   const P z_inv = T(1) / z;
   const P g_series = z_inv * (T(1) + t * (P(T(-1) / T(3)) + t / T(5)));
-  const P rho = sqrt(rho2);
+  const P rho = sqrt(a.rho2);
   const P theta = atan2(rho, z);
   const P g_closed = theta / rho;
-  g = select(series, g_series, g_closed);
-  if constexpr (kWithH) {
-    const P h_series = z_inv * z_inv * z_inv * (P(T(-2) / T(3)) + t * T(4) / T(5));
-    const P h_closed = (z / d2 - g_closed) / rho2;
-    h = select(series, h_series, h_closed);
+  a.g = select(series, g_series, g_closed);
+  a.theta2 = select(series, g_series * g_series * a.rho2, theta * theta);
+  if constexpr (kJac) {
+    a.w = select(series, z_inv * (P(T(-2) / T(3)) + t * T(4) / T(5)), z / a.d2 - g_closed);
+    a.q0 = select(series, x * z_inv, x / rho);
+    a.q1 = select(series, y * z_inv, y / rho);
+    const P gz = g_series * z;
+    a.gs2 = select(series, gz * gz, a.theta2);
   }
-  return all_finite(x, y, z) & ((rho2 > P(T(0))) | (z > P(T(0))));
+  const T eps = epsilon<T>();
+  return point_norm2_in_range(a.d2) & ((z > P(T(0))) | (a.rho2 > P(eps * eps) * a.d2));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -56,14 +66,14 @@ struct Kernel<Equidistant<T>> {
   template <bool kJac>
   Mask<T> project(const P (&point)[3], P (&uv)[2], P* j) const {
     const P &x = point[0], &y = point[1];
-    P rho2, d2, g, h;
-    const Mask<T> ok = theta_over_rho<T, kJac>(point, rho2, d2, g, h);
-    const P mx = g * x, my = g * y;
+    OffAxisPack<T> a;
+    const Mask<T> ok = off_axis<T, kJac>(point, a);
+    const P mx = a.g * x, my = a.g * y;
     k.pixel(mx, my, uv);
     if constexpr (kJac) {
-      const P dg_dz = T(-1) / d2;
-      const P xyh = x * y * h;
-      k.d_uv_d_point(g + x * x * h, xyh, x * dg_dz, xyh, g + y * y * h, y * dg_dz, j);
+      const P wq0 = a.w * a.q0, wq1 = a.w * a.q1;
+      k.d_uv_d_point(a.g + wq0 * a.q0, wq0 * a.q1, -x / a.d2, wq1 * a.q0, a.g + wq1 * a.q1,
+                     -y / a.d2, j);
     }
     return ok;
   }
@@ -131,20 +141,20 @@ struct Kernel<KannalaBrandt4<T>> {
   template <bool kJac>
   Mask<T> project(const P (&point)[3], P (&uv)[2], P* j) const {
     const P &x = point[0], &y = point[1], &z = point[2];
-    P rho2, d2, g, h;
-    const Mask<T> ok = theta_over_rho<T, kJac>(point, rho2, d2, g, h);
-    const P theta2 = g * g * rho2;
+    OffAxisPack<T> a;
+    const Mask<T> ok = off_axis<T, kJac>(point, a);
+    const P &g = a.g, &theta2 = a.theta2;
     const P p = poly(theta2);
     const P big_g = g * p;  // theta_d / rho
     const P mx = big_g * x, my = big_g * y;
     k.pixel(mx, my, uv);
     if constexpr (kJac) {
       const P dp = poly_dt(theta2);
-      const P big_h = h * p + g * dp * T(2) * g * z / d2;
-      const P dg_dz = -p / d2 - g * dp * T(2) * g * rho2 / d2;
-      const P xyh = x * y * big_h;
-      k.d_uv_d_point(big_g + x * x * big_h, xyh, x * dg_dz, xyh, big_g + y * y * big_h, y * dg_dz,
-                     j);
+      const P big_w = a.w * p + T(2) * a.gs2 * z * dp / a.d2;
+      const P dg_dz = -(p + T(2) * theta2 * dp) / a.d2;
+      const P wq0 = big_w * a.q0, wq1 = big_w * a.q1;
+      k.d_uv_d_point(big_g + wq0 * a.q0, wq0 * a.q1, x * dg_dz, wq1 * a.q0, big_g + wq1 * a.q1,
+                     y * dg_dz, j);
     }
     return ok;
   }
@@ -178,7 +188,8 @@ struct Kernel<KannalaBrandt4<T>> {
     const P pt = poly(t);
     const P df = pt + T(2) * t * poly_dt(t);
     const P residual = theta * pt - theta_d;
-    const Mask<T> converged = (df > P(T(0))) & (theta >= P(T(0))) & (theta < P(T(EIGEN_PI))) &
+    const Mask<T> converged = (df > P(epsilon<T>())) & (theta >= P(T(0))) &
+                              (theta < P(T(EIGEN_PI))) &
                               (abs(residual) <= P(residual_tol) * (T(1) + theta_d));
     P st, ct;
     sincos(theta, st, ct);
