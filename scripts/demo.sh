@@ -1,8 +1,14 @@
 #!/usr/bin/env bash
-# Sets up, builds fishproj's examples and runs the main example on its embedded default input.
+# Sets up, builds fishproj's examples and runs the main job on its embedded default: the
+# synthetic projection study (table on the terminal, out/study.json, figures in out/plots/) and
+# the five-model person crops of the embedded scene (out/crops.png).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DFISHPROJ_BUILD_TESTS=OFF
-cmake --build build -j "$(nproc)" --target fishproj_fov
-./build/examples/fishproj_fov "$@"
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DFISHPROJ_BUILD_TESTS=OFF \
+  -DFISHPROJ_BUILD_BENCHMARKS=OFF
+cmake --build build -j "$(nproc)" --target fishproj_study fishproj_crops fishproj_fov
+mkdir -p out
+./build/examples/fishproj_fov
+./build/examples/fishproj_crops --out out/crops.png
+./build/examples/fishproj_study --json out/study.json --plots out/plots "$@"
