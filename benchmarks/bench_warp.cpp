@@ -28,11 +28,11 @@ struct Setup {
   fishproj::Image<std::uint8_t> image;
   fishproj::Box box;
 
-  Setup() {
+  explicit Setup(double distance) {
     const auto& l = fishproj::examples::lens("mv_2p4mp_195");
     lens = l.camera();
     size = {l.width, l.height};
-    const fishproj::examples::Room room;  // person 1 m away, 58 deg right of the axis
+    const fishproj::examples::Room room(distance);  // 58 deg right of the axis
     image = fishproj::examples::render<std::uint8_t>(room, lens, Eigen::Matrix3d::Identity(),
                                                      l.width, l.height, 3);
     box = room.person_box(lens);
@@ -43,9 +43,11 @@ struct Setup {
   }
 };
 
-const Setup& setup() {
-  static const Setup s;
-  return s;
+/// The person 1 m from the lens (the case: the crop zooms out about 5x), or 3 m (about
+/// 1.5x, where sampling is not bound by memory traffic).
+const Setup& setup(bool far = false) {
+  static const Setup near_person(1.0), far_person(3.0);
+  return far ? far_person : near_person;
 }
 
 /// KB4 coefficients (OpenCV fisheye) approximating the DS lens's radial profile up to 90 deg,
@@ -69,8 +71,8 @@ cv::Vec4d fit_kb4(const fishproj::DoubleSphere<double>& ds) {
 
 void report(benchmark::State& state) { state.SetItemsProcessed(state.iterations() * 256 * 256); }
 
-void fused(benchmark::State& state, Projection p, fishproj::MapMode mode) {
-  const Setup& s = setup();
+void fused(benchmark::State& state, Projection p, fishproj::MapMode mode, bool far) {
+  const Setup& s = setup(far);
   const auto crop = s.crop(p);
   fishproj::Image<std::uint8_t> out(256, 256, 3);
   fishproj::WarpOptions options;
@@ -83,8 +85,8 @@ void fused(benchmark::State& state, Projection p, fishproj::MapMode mode) {
   report(state);
 }
 
-void map_only(benchmark::State& state) {
-  const Setup& s = setup();
+void map_only(benchmark::State& state, bool far) {
+  const Setup& s = setup(far);
   const auto crop = s.crop(Projection::kPinhole);
   fishproj::WarpMap map;
   for (auto _ : state) {
@@ -95,8 +97,8 @@ void map_only(benchmark::State& state) {
   report(state);
 }
 
-void remap_only(benchmark::State& state) {
-  const Setup& s = setup();
+void remap_only(benchmark::State& state, bool far) {
+  const Setup& s = setup(far);
   const fishproj::WarpMap map =
       fishproj::make_warp_map(s.crop(Projection::kPinhole), s.lens, s.size);
   fishproj::Image<std::uint8_t> out(256, 256, 3);
@@ -110,8 +112,8 @@ void remap_only(benchmark::State& state) {
 
 /// OpenCV's path for the same crop: fisheye::initUndistortRectifyMap with R = R_crop_cam and
 /// P = the pinhole crop's intrinsics (fixed-point CV_16SC2 maps, its fastest), then remap.
-void opencv_map_and_remap(benchmark::State& state) {
-  const Setup& s = setup();
+void opencv_map_and_remap(benchmark::State& state, bool far) {
+  const Setup& s = setup(far);
   const auto crop = s.crop(Projection::kPinhole);
   const auto k = crop.camera.params();
   const auto& d = s.lens.params();
@@ -133,8 +135,8 @@ void opencv_map_and_remap(benchmark::State& state) {
 }
 
 /// cv::remap alone with precomputed fixed-point maps (fishproj's DS -> PH map, exported).
-void opencv_remap(benchmark::State& state) {
-  const Setup& s = setup();
+void opencv_remap(benchmark::State& state, bool far) {
+  const Setup& s = setup(far);
   const auto maps = fishproj::interop::to_cv_map_16sc2(
       fishproj::make_warp_map(s.crop(Projection::kPinhole), s.lens, s.size));
   const cv::Mat src = fishproj::interop::to_mat(s.image.view());
@@ -157,19 +159,26 @@ benchmark::internal::Benchmark* configure(benchmark::internal::Benchmark* b) {
 }
 
 const int registered = [] {
-  for (Projection p : fishproj::kProjections) {
-    const std::string name =
-        "warp/fused/DS_to_" + std::string(fishproj::short_name(p)) + "/256/u8c3";
+  for (bool far : {false, true}) {
+    const std::string tag = far ? "/person_3m" : "";
+    for (Projection p : fishproj::kProjections) {
+      if (far && p != Projection::kPinhole) continue;
+      const std::string name =
+          "warp/fused/DS_to_" + std::string(fishproj::short_name(p)) + "/256/u8c3" + tag;
+      configure(benchmark::RegisterBenchmark(name.c_str(), fused, p,
+                                             fishproj::MapMode::kInterpolated, far));
+    }
+    configure(benchmark::RegisterBenchmark(("warp/fused_exact/DS_to_PH/256/u8c3" + tag).c_str(),
+                                           fused, Projection::kPinhole, fishproj::MapMode::kExact,
+                                           far));
+    configure(benchmark::RegisterBenchmark(("warp/map/DS_to_PH/256" + tag).c_str(), map_only, far));
+    configure(benchmark::RegisterBenchmark(("warp/remap/DS_to_PH/256/u8c3" + tag).c_str(),
+                                           remap_only, far));
+    configure(benchmark::RegisterBenchmark(("peer/opencv_fisheye_map_and_remap/256" + tag).c_str(),
+                                           opencv_map_and_remap, far));
     configure(
-        benchmark::RegisterBenchmark(name.c_str(), fused, p, fishproj::MapMode::kInterpolated));
+        benchmark::RegisterBenchmark(("peer/opencv_remap/256" + tag).c_str(), opencv_remap, far));
   }
-  configure(benchmark::RegisterBenchmark("warp/fused_exact/DS_to_PH/256/u8c3", fused,
-                                         Projection::kPinhole, fishproj::MapMode::kExact));
-  configure(benchmark::RegisterBenchmark("warp/map/DS_to_PH/256", map_only));
-  configure(benchmark::RegisterBenchmark("warp/remap/DS_to_PH/256/u8c3", remap_only));
-  configure(
-      benchmark::RegisterBenchmark("peer/opencv_fisheye_map_and_remap/256", opencv_map_and_remap));
-  configure(benchmark::RegisterBenchmark("peer/opencv_remap/256", opencv_remap));
   return 0;
 }();
 

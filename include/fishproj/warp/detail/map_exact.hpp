@@ -1,0 +1,95 @@
+// fishproj — wide-angle camera geometry. BSD-3-Clause.
+/// \file
+/// The per-pixel geometry of every warp, in one place: the exact backward mapping from crop
+/// pixels to input pixels through the batch projections, and the one model dispatch per crop.
+#pragma once
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cstdint>
+#include <type_traits>
+#include <variant>
+
+#include "fishproj/camera/any_camera.hpp"
+#include "fishproj/camera/batch.hpp"
+
+namespace fishproj {
+
+/// The input-image coordinate written where a crop pixel has no valid mapping (either model
+/// invalid there). Far outside any image, so every sampler returns the border value there.
+inline constexpr float kInvalidCoordinate = -1.0e7f;
+
+namespace detail {
+
+/// \brief The exact backward mapping of n crop points (u[i], v[i]): unproject with `out`,
+/// rotate by `R_cam_crop`, project with `in`. Writes input pixels to (x[i], y[i]) (float or T), or
+/// kInvalidCoordinate and valid[i] = 0 where either model is invalid. With `jacobian`
+/// non-null, also d(x, y)/d(u, v) of point i as jacobian[4 i ..] = (dx/du, dx/dv, dy/du,
+/// dy/dv) (only where valid).
+///
+/// The one place where warps call the models, through the batch (SIMD) projections.
+template <class Out, class In, class T, class C>
+void map_exact(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop, const In& in, int n,
+               const T* u, const T* v, C* x, C* y, std::uint8_t* valid, T* jacobian = nullptr) {
+  // In chunks, so that the batch buffers stay small (large heap blocks would be mapped and
+  // unmapped by the allocator on every call).
+  constexpr int kChunk = 256;
+  const int m = std::min(n, kChunk);
+  if (m <= 0) return;
+  Points2<T> uv(2, m), uv_in(2, m), d_uv_d_point;
+  Points3<T> rays(3, m), rays_cam(3, m), d_ray_d_uv;
+  ValidMask ok_out(m), ok_in(m);
+  for (int start = 0; start < n; start += kChunk) {
+    const int k = std::min(kChunk, n - start);
+    if (k != m) {
+      uv.resize(2, k);
+      uv_in.resize(2, k);
+      rays.resize(3, k);
+      rays_cam.resize(3, k);
+      ok_out.resize(k);
+      ok_in.resize(k);
+    }
+    for (int i = 0; i < k; ++i) uv.col(i) << u[start + i], v[start + i];
+    if (jacobian == nullptr) {
+      unproject_points(out, uv, rays, ok_out);
+      rays_cam.noalias() = R_cam_crop.lazyProduct(rays);  // coefficient-wise: no GEMM
+      project_points(in, rays_cam, uv_in, ok_in);
+    } else {
+      unproject_points(out, uv, rays, ok_out, &d_ray_d_uv);
+      rays_cam.noalias() = R_cam_crop.lazyProduct(rays);
+      project_points(in, rays_cam, uv_in, ok_in, &d_uv_d_point);
+    }
+    for (int i = 0; i < k; ++i) {
+      bool ok = ok_out[i] && ok_in[i] && all_finite(uv_in.col(i));
+      if (jacobian != nullptr) {
+        const Eigen::Matrix<T, 2, 2> J = d_uv_d_point.template middleCols<3>(3 * i) * R_cam_crop *
+                                         d_ray_d_uv.template middleCols<2>(2 * i);
+        ok = ok && all_finite(J);
+        Eigen::Map<Eigen::Matrix<T, 2, 2, Eigen::RowMajor>>(jacobian + 4 * (start + i)) = J;
+      }
+      x[start + i] = ok ? C(uv_in(0, i)) : C(kInvalidCoordinate);
+      y[start + i] = ok ? C(uv_in(1, i)) : C(kInvalidCoordinate);
+      valid[start + i] = ok ? 1 : 0;
+    }
+  }
+}
+
+/// Calls f(out_model, in_model) with the concrete model types of an AnyCamera output and an
+/// input of any camera type (AnyCamera or a model): the one std::visit per crop.
+template <class T, class InputCamera, class F>
+decltype(auto) visit_models(const AnyCamera<T>& out, const InputCamera& in, F&& f) {
+  return std::visit(
+      [&](const auto& out_model) -> decltype(auto) {
+        if constexpr (std::is_same_v<InputCamera, AnyCamera<typename InputCamera::Scalar>>) {
+          return std::visit(
+              [&](const auto& in_model) -> decltype(auto) { return f(out_model, in_model); },
+              in.variant());
+        } else {
+          return f(out_model, in);
+        }
+      },
+      out.variant());
+}
+
+}  // namespace detail
+}  // namespace fishproj
