@@ -1,0 +1,319 @@
+// fishproj — wide-angle camera geometry. BSD-3-Clause.
+/// \file
+/// Synthetic calibration data through any fishproj camera: chessboard poses spread over the
+/// field of view (strongly oblique ones near its edge included), the board's inner corners
+/// projected with optional Gaussian noise, rendered chessboard images, and the corner
+/// detection that fishproj_calibrate and the tests run on such images.
+///
+/// Rendering: image points are unprojected to rays, each ray is intersected with the board's
+/// plane and the board's texture is evaluated analytically at the hit point (squares, a white
+/// margin one square wide, a grey background). Pixels where the texture changes are averaged
+/// over s x s sub-pixel samples (anti-aliasing), then the image is blurred and grey-level
+/// noise added. Pixels whose
+/// ray is more than max_angle off the optical axis are black, like the outside of a fisheye's
+/// image circle. Pixel centres are at integer coordinates (OpenCV's convention), sub-pixel
+/// sample k of s at offset (k + 0.5) / s - 0.5. Every random number comes from a seeded
+/// std::mt19937.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+namespace fishproj::examples {
+
+/// A chessboard of rows x cols inner corners (OpenCV's pattern size is (cols, rows)), squares
+/// of `square` metres. Corner (r, c) is at (c * square, r * square, 0) in the board frame.
+struct Board {
+  int rows = 6;
+  int cols = 9;
+  double square = 0.04;
+
+  /// The inner corners row by row (the order of cv::findChessboardCornersSB's output).
+  std::vector<Eigen::Vector3d> points() const {
+    std::vector<Eigen::Vector3d> p;
+    p.reserve(std::size_t(rows) * std::size_t(cols));
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c) p.emplace_back(c * square, r * square, 0.0);
+    return p;
+  }
+  /// The board's outline, `margin` squares outside the outermost inner corners, sampled with
+  /// `per_side` points per side.
+  std::vector<Eigen::Vector3d> outline(double margin, int per_side = 16) const {
+    const double x0 = -margin * square, x1 = (cols - 1 + margin) * square;
+    const double y0 = -margin * square, y1 = (rows - 1 + margin) * square;
+    std::vector<Eigen::Vector3d> p;
+    for (int i = 0; i < per_side; ++i) {
+      const double a = double(i) / per_side;
+      p.emplace_back(x0 + a * (x1 - x0), y0, 0.0);
+      p.emplace_back(x1, y0 + a * (y1 - y0), 0.0);
+      p.emplace_back(x1 - a * (x1 - x0), y1, 0.0);
+      p.emplace_back(x0, y1 - a * (y1 - y0), 0.0);
+    }
+    return p;
+  }
+  Eigen::Vector3d centre() const {
+    return Eigen::Vector3d(0.5 * (cols - 1) * square, 0.5 * (rows - 1) * square, 0.0);
+  }
+  double diagonal() const { return std::hypot(cols + 1, rows + 1) * square; }
+};
+
+/// How board poses are drawn.
+struct PoseSampling {
+  int num_views = 20;
+  /// Largest angle (degrees) off the optical axis of any corner: the lens's half field of view.
+  double max_angle_deg = 90.0;
+  /// Share of views placed near the edge of the field of view and strongly tilted.
+  double oblique_share = 0.35;
+  /// Corners (and the outline, see below) must lie this many pixels inside the image.
+  double margin_px = 4.0;
+  /// When > 0, the board's outline this many squares outside the corners must be visible too
+  /// (for rendering: the detector needs the outer squares and a white margin).
+  double outline_squares = 0.0;
+  /// Range of the angle (degrees) the board subtends, which sets its distance.
+  double min_size_deg = 30.0;
+  double max_size_deg = 70.0;
+  std::uint32_t seed = 1;
+};
+
+/// Board poses T_cam_board (p_cam = T * p_board) with every corner validly projected inside the
+/// image, at most max_angle_deg off the axis and seen at most 80 degrees off the board's
+/// normal. \throws std::runtime_error when no such pose is found for a view.
+template <class Camera>
+std::vector<Eigen::Isometry3d> random_board_poses(const Camera& camera, int width, int height,
+                                                  const Board& board, const PoseSampling& s);
+
+/// The board's corners seen from pose T_cam_board, with N(0, noise_px^2) added to each
+/// coordinate. \throws std::runtime_error when a corner does not project validly.
+template <class Camera>
+std::vector<Eigen::Vector2d> project_corners(const Camera& camera, const Board& board,
+                                             const Eigen::Isometry3d& T_cam_board, double noise_px,
+                                             std::mt19937& rng);
+
+struct RenderOptions {
+  int supersample = 4;           ///< s x s samples per pixel where the texture changes
+  double blur_sigma = 0.5;       ///< Gaussian blur after sampling (pixels; 0: none)
+  double noise_sigma = 0.5;      ///< grey-level noise after blurring (0..255 scale; 0: none)
+  double max_angle_deg = 180.0;  ///< rays further off the axis are black
+  double black = 25, white = 225, background = 120;
+  std::uint32_t seed = 1;
+};
+
+/// An 8-bit grey image of the board seen from T_cam_board.
+template <class Camera>
+cv::Mat render_board(const Camera& camera, int width, int height, const Board& board,
+                     const Eigen::Isometry3d& T_cam_board, const RenderOptions& options);
+
+/// The board's inner corners in an 8-bit grey image, row by row (the order of Board::points()
+/// up to the 180 degree turn that the board's symmetry allows), or empty when it is not found:
+/// cv::findChessboardCornersSB, then cv::cornerSubPix in a (2 half_window + 1)^2 window. A
+/// small window measured best on fisheye images: a chessboard corner there is not a symmetric
+/// saddle over a larger one (the squares shrink towards the edge), which biases it inwards.
+inline std::vector<Eigen::Vector2d> detect_corners(const cv::Mat& gray, const Board& board,
+                                                   int half_window = 2) {
+  std::vector<cv::Point2f> found;
+  if (!cv::findChessboardCornersSB(gray, cv::Size(board.cols, board.rows), found, 0)) return {};
+  if (half_window > 0)
+    cv::cornerSubPix(gray, found, cv::Size(half_window, half_window), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+  std::vector<Eigen::Vector2d> corners;
+  for (const auto& p : found) corners.emplace_back(p.x, p.y);
+  return corners;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+namespace detail {
+
+/// True when every point projects validly, lies margin_px inside the image, at most max_angle
+/// off the axis and at most 80 degrees off the board normal `normal`.
+template <class Camera>
+bool all_visible(const Camera& camera, int width, int height, const Eigen::Isometry3d& T,
+                 const std::vector<Eigen::Vector3d>& points, double max_angle, double margin_px) {
+  const Eigen::Vector3d normal = T.linear().col(2);
+  const double cos_grazing = std::cos(80.0 * M_PI / 180.0);
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = T * p;
+    Eigen::Vector2d uv;
+    if (!camera.project(q, uv)) return false;
+    if (uv.x() < margin_px || uv.y() < margin_px || uv.x() > width - 1 - margin_px ||
+        uv.y() > height - 1 - margin_px)
+      return false;
+    const Eigen::Vector3d d = q.normalized();
+    if (std::acos(std::clamp(d.z(), -1.0, 1.0)) > max_angle) return false;
+    if (std::abs(d.dot(normal)) < cos_grazing) return false;
+  }
+  return true;
+}
+
+}  // namespace detail
+
+template <class Camera>
+std::vector<Eigen::Isometry3d> random_board_poses(const Camera& camera, int width, int height,
+                                                  const Board& board, const PoseSampling& s) {
+  std::mt19937 rng(s.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double max_angle = s.max_angle_deg * M_PI / 180.0;
+  // The largest angle off the axis seen anywhere on the image border (the sensor may cut the
+  // lens's image circle), at most max_angle.
+  double reach = 0;
+  for (int i = 0; i <= 256; ++i) {
+    const double a = i / 256.0;
+    const Eigen::Vector2d border[4] = {{a * (width - 1), 0.0},
+                                       {a * (width - 1), height - 1.0},
+                                       {0.0, a * (height - 1)},
+                                       {width - 1.0, a * (height - 1)}};
+    for (const auto& uv : border) {
+      Eigen::Vector3d ray;
+      if (camera.unproject(uv, ray))
+        reach = std::max(reach, std::acos(std::clamp(ray.z(), -1.0, 1.0)));
+    }
+  }
+  reach = std::min(reach, max_angle);
+  const auto corners = board.points();
+  const auto outline = board.outline(s.outline_squares);
+  const int num_oblique = int(std::lround(s.oblique_share * s.num_views));
+  std::vector<Eigen::Isometry3d> poses;
+  for (int view = 0; view < s.num_views; ++view) {
+    // Spread the oblique views through the sequence rather than bunching them at its end.
+    const bool oblique =
+        (view * num_oblique) / s.num_views != ((view + 1) * num_oblique) / s.num_views;
+    bool found = false;
+    for (int attempt = 0; attempt < 20000 && !found; ++attempt) {
+      // The board's centre: through a random pixel, near the edge of what the image sees for an
+      // oblique view, in its inner part otherwise.
+      Eigen::Vector3d dir;
+      const Eigen::Vector2d centre_uv(unit(rng) * (width - 1), unit(rng) * (height - 1));
+      if (!camera.unproject(centre_uv, dir)) continue;
+      const double theta = std::acos(std::clamp(dir.z(), -1.0, 1.0));
+      if (oblique ? theta < 0.7 * reach : theta > 0.6 * reach) continue;
+      // Oblique boards are smaller, so that they fit between the centre and the edge.
+      const double shrink = oblique ? 0.6 : 1.0;
+      const double size =
+          shrink * (s.min_size_deg + (s.max_size_deg - s.min_size_deg) * unit(rng)) * M_PI / 180.0;
+      const double distance = board.diagonal() / (2.0 * std::tan(0.5 * size));
+      // Facing the camera (board z along the viewing ray), rolled, then tilted about an axis
+      // perpendicular to the ray.
+      const Eigen::Vector3d any =
+          std::abs(dir.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+      const Eigen::Vector3d bx = any.cross(dir).normalized();
+      Eigen::Matrix3d face;
+      face << bx, dir.cross(bx), dir;
+      const double tilt = (oblique ? 35.0 + 30.0 * unit(rng) : 30.0 * unit(rng)) * M_PI / 180.0;
+      const double tilt_axis_angle = 2.0 * M_PI * unit(rng);
+      const Eigen::Vector3d tilt_axis =
+          std::cos(tilt_axis_angle) * face.col(0) + std::sin(tilt_axis_angle) * face.col(1);
+      const Eigen::Matrix3d R =
+          Eigen::AngleAxisd(tilt, tilt_axis).toRotationMatrix() * face *
+          Eigen::AngleAxisd(2.0 * M_PI * unit(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = R;
+      T.translation() = distance * dir - R * board.centre();
+      found = detail::all_visible(camera, width, height, T, corners, max_angle, s.margin_px) &&
+              (s.outline_squares <= 0.0 ||
+               detail::all_visible(camera, width, height, T, outline, max_angle, s.margin_px));
+      if (found) poses.push_back(T);
+    }
+    if (!found) throw std::runtime_error("random_board_poses: no visible pose found");
+  }
+  return poses;
+}
+
+template <class Camera>
+std::vector<Eigen::Vector2d> project_corners(const Camera& camera, const Board& board,
+                                             const Eigen::Isometry3d& T_cam_board, double noise_px,
+                                             std::mt19937& rng) {
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<Eigen::Vector2d> uv;
+  for (const auto& p : board.points()) {
+    Eigen::Vector2d q;
+    if (!camera.project(T_cam_board * p, q))
+      throw std::runtime_error("project_corners: a corner does not project");
+    if (noise_px > 0.0) q += noise_px * Eigen::Vector2d(noise(rng), noise(rng));
+    uv.push_back(q);
+  }
+  return uv;
+}
+
+template <class Camera>
+cv::Mat render_board(const Camera& camera, int width, int height, const Board& board,
+                     const Eigen::Isometry3d& T_cam_board, const RenderOptions& o) {
+  const Eigen::Matrix3d R = T_cam_board.linear();
+  const Eigen::Vector3d t = T_cam_board.translation();
+  const Eigen::Vector3d normal = R.col(2);
+  const double plane = normal.dot(t);  // the board plane: normal . p = plane
+  const double cos_max = std::cos(o.max_angle_deg * M_PI / 180.0);
+  const double sq = board.square;
+  // The printed sheet: the squares span one square beyond the inner corners, the white margin
+  // one more.
+  const double sheet_x0 = -2 * sq, sheet_x1 = (board.cols + 1) * sq;
+  const double sheet_y0 = -2 * sq, sheet_y1 = (board.rows + 1) * sq;
+
+  // The grey level seen at image point uv: black outside the lens's field of view.
+  auto sample = [&](double u, double v) -> double {
+    Eigen::Vector3d ray;
+    if (!camera.unproject(Eigen::Vector2d(u, v), ray) || ray.z() < cos_max) return 0.0;
+    const double denom = normal.dot(ray);
+    const double lambda = plane / denom;
+    if (!(std::abs(denom) > 1e-12) || !(lambda > 0.0)) return o.background;
+    const Eigen::Vector3d b = R.transpose() * (lambda * ray - t);
+    if (b.x() < sheet_x0 || b.x() >= sheet_x1 || b.y() < sheet_y0 || b.y() >= sheet_y1)
+      return o.background;
+    const int i = int(std::floor(b.x() / sq)), j = int(std::floor(b.y() / sq));
+    if (i < -1 || i > board.cols - 1 || j < -1 || j > board.rows - 1) return o.white;
+    return ((i + j) & 1) == 0 ? o.black : o.white;
+  };
+
+  // Adaptive supersampling: the texture is piecewise constant, so a pixel is sampled s x s times
+  // only where the samples at its corners, or at those of a neighbour, differ (a neighbour too,
+  // so that the tip of a square poking into a pixel between its corners is not missed).
+  cv::Mat corner(height + 1, width + 1, CV_64F);
+  for (int v = 0; v <= height; ++v)
+    for (int u = 0; u <= width; ++u) corner.at<double>(v, u) = sample(u - 0.5, v - 0.5);
+  cv::Mat edge(height, width, CV_8U);
+  for (int v = 0; v < height; ++v)
+    for (int u = 0; u < width; ++u) {
+      const double c = corner.at<double>(v, u);
+      edge.at<std::uint8_t>(v, u) = c != corner.at<double>(v, u + 1) ||
+                                    c != corner.at<double>(v + 1, u) ||
+                                    c != corner.at<double>(v + 1, u + 1);
+    }
+  cv::dilate(edge, edge, cv::Mat::ones(3, 3, CV_8U));
+  const int s = std::max(1, o.supersample);
+  cv::Mat image(height, width, CV_32F);
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      double value = corner.at<double>(v, u);
+      if (edge.at<std::uint8_t>(v, u) != 0) {
+        value = 0.0;
+        for (int a = 0; a < s; ++a)
+          for (int b = 0; b < s; ++b)
+            value += sample(u + (b + 0.5) / s - 0.5, v + (a + 0.5) / s - 0.5);
+        value /= s * s;
+      }
+      image.at<float>(v, u) = float(value);
+    }
+  }
+  if (o.blur_sigma > 0.0) cv::GaussianBlur(image, image, cv::Size(0, 0), o.blur_sigma);
+  if (o.noise_sigma > 0.0) {
+    std::mt19937 rng(o.seed);
+    std::normal_distribution<float> noise(0.0f, float(o.noise_sigma));
+    for (int v = 0; v < height; ++v) {
+      float* row = image.ptr<float>(v);
+      for (int u = 0; u < width; ++u) row[u] += noise(rng);
+    }
+  }
+  cv::Mat out;
+  image.convertTo(out, CV_8U);  // rounds and saturates to [0, 255]
+  return out;
+}
+
+}  // namespace fishproj::examples
