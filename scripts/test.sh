@@ -11,7 +11,9 @@ if [ "${1:-}" = "--sanitize" ]; then
   build=build-asan
   # -O1 without debug info: the sanitizers' checks stay whole, and the template-heavy tests
   # compile in half the time of -O2 -g. The examples run (as ctest smoke tests) in build/ only.
-  args=(-DCMAKE_BUILD_TYPE= "-DCMAKE_CXX_FLAGS=-O1" -DFISHPROJ_WERROR=ON -DFISHPROJ_SANITIZE=ON
+  # Warnings are errors in the plain build; here GCC's flow-sensitive warnings
+  # (-Wmaybe-uninitialized and the like) see the instrumentation and give false positives.
+  args=(-DCMAKE_BUILD_TYPE= "-DCMAKE_CXX_FLAGS=-O1" -DFISHPROJ_WERROR=OFF -DFISHPROJ_SANITIZE=ON
         -DFISHPROJ_BUILD_BENCHMARKS=OFF -DFISHPROJ_BUILD_EXAMPLES=OFF)
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
