@@ -179,6 +179,9 @@ Image<E> small_room(int channels) {
 TEST(FusedWarp, MapPlusRemapEqualsFused) {
   const auto lens = small_lens();
   const Box box = fishproj::examples::Room().person_box(lens);
+  const std::vector<Image<std::uint8_t>> sources{
+      small_room<std::uint8_t>(1), small_room<std::uint8_t>(3), small_room<std::uint8_t>(4)};
+  const Image<float> float_source = small_room<float>(3);
   for (MapMode mode : {MapMode::kInterpolated, MapMode::kExact}) {
     WarpOptions options;
     options.map.mode = mode;
@@ -186,18 +189,17 @@ TEST(FusedWarp, MapPlusRemapEqualsFused) {
     for (Projection p : fishproj::kProjections) {
       const auto crop = fishproj::make_crop_camera(lens, {480, 300}, box, p);
       const auto map = fishproj::make_warp_map(crop, lens, {480, 300}, options.map);
-      for (int channels : {1, 3, 4}) {
-        const Image<std::uint8_t> src = small_room<std::uint8_t>(channels);
+      for (const Image<std::uint8_t>& src : sources) {
+        const int channels = src.channels();
         Image<std::uint8_t> a(256, 256, channels), b(256, 256, channels);
         fishproj::remap(src.view(), map, a.view(), options.sample);
         fishproj::warp_crop(src.view(), crop, lens, b.view(), options);
         ASSERT_TRUE(std::equal(a.data(), a.data() + 256 * 256 * channels, b.data()))
             << short_name(p) << " channels " << channels;
       }
-      const Image<float> src = small_room<float>(3);
       Image<float> a(256, 256, 3), b(256, 256, 3);
-      fishproj::remap(src.view(), map, a.view(), options.sample);
-      fishproj::warp_crop(src.view(), crop, lens, b.view(), options);
+      fishproj::remap(float_source.view(), map, a.view(), options.sample);
+      fishproj::warp_crop(float_source.view(), crop, lens, b.view(), options);
       ASSERT_TRUE(std::equal(a.data(), a.data() + 256 * 256 * 3, b.data())) << short_name(p);
     }
   }
@@ -280,21 +282,18 @@ TEST(Sampler, BilinearArithmetic) {
   EXPECT_NEAR(fout[0], expect, 1e-4);  // float rounding of the 0.3 / 0.6 fractions
 }
 
-/// A crop that zooms out 4x over a checkerboard: supersampling and the pyramid level come
+/// A crop that zooms out about 3x over a checkerboard: supersampling and the pyramid level come
 /// closer to the box-filtered truth (the scene rendered in the crop with 8x8 rays per pixel)
 /// than one sample per pixel.
 TEST(FusedWarp, AntiAliasingReducesErrorWhenZoomingOut) {
-  const auto lens = big_lens().camera();
-  const Eigen::Vector2i size(big_lens().width, big_lens().height);
+  const auto lens = small_lens();
+  const Eigen::Vector2i size(480, 300);
   const fishproj::examples::Room room;
-  // A band of the input image around a wall, rendered only where needed is not possible, so
-  // render the whole image at one ray per pixel (0.3 s, 2 s under ASan).
-  const Image<float> src = fishproj::examples::render<float>(
-      room, lens, Eigen::Matrix3d::Identity(), size.x(), size.y(), 3);
+  const Image<float> src = small_room<float>(3);
   fishproj::CropOptions co;
   co.width = co.height = 64;
   const auto crop =
-      fishproj::make_crop_camera(lens, size, Box{700, 350, 256, 256}, Projection::kPinhole, co);
+      fishproj::make_crop_camera(lens, size, Box{150, 60, 200, 200}, Projection::kPinhole, co);
   const Image<float> truth = fishproj::examples::render<float>(
       room, crop.camera, crop.R_crop_cam.transpose(), 64, 64, 3, 8);
   const auto error = [&](fishproj::AntiAlias aa) {

@@ -149,6 +149,7 @@ void accumulate_span(const ImageView<const E>& src, const float* x, const float*
 template <class E>
 void prefetch_row(const ImageView<const E>& src, const float* x, const float* y, int n, int step) {
 #if defined(__GNUC__) || defined(__clang__)
+  if (src.height < 2) return;
   const float max_x = float(src.width - 1), max_y = float(src.height - 2);
   for (int i = 0; i < n; i += step) {
     const float cx = clamp_coordinate(x[i], 0.f, max_x), cy = clamp_coordinate(y[i], 0.f, max_y);
