@@ -150,8 +150,12 @@ TEST(CropCamera, WorldUp) {
 TEST(CropCamera, BadInputThrows) {
   const auto ds = lens().camera();
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  // Options by reference: copying a CropOptions with an empty optional trips GCC 12's
+  // -Wmaybe-uninitialized under ASan.
+  const CropOptions defaults;
   const auto throws = [&](const Box& box, Projection p = Projection::kPinhole,
-                          CropOptions options = CropOptions()) {
+                          const CropOptions* given = nullptr) {
+    const CropOptions& options = given != nullptr ? *given : defaults;
     EXPECT_THROW(fishproj::make_crop_camera(ds, image_size(), box, p, options),
                  std::invalid_argument)
         << box.x << " " << box.y << " " << box.width << " " << box.height;
@@ -169,13 +173,13 @@ TEST(CropCamera, BadInputThrows) {
   throws(Box{100, 1300, 100, 50});  // below
   CropOptions zero;
   zero.width = 0;
-  throws(Box{100, 100, 50, 50}, Projection::kPinhole, zero);
+  throws(Box{100, 100, 50, 50}, Projection::kPinhole, &zero);
   CropOptions negative_margin;
   negative_margin.margin = -0.1;
-  throws(Box{100, 100, 50, 50}, Projection::kPinhole, negative_margin);
+  throws(Box{100, 100, 50, 50}, Projection::kPinhole, &negative_margin);
   CropOptions bad_ds;
   bad_ds.ds_xi_alpha = Eigen::Vector2d(0, 2);
-  throws(Box{100, 100, 50, 50}, Projection::kDoubleSphere, bad_ds);
+  throws(Box{100, 100, 50, 50}, Projection::kDoubleSphere, &bad_ds);
   // A pinhole crop cannot hold a box spanning more than 180 deg (about 100 deg to each side).
   throws(Box{-300, 0, 2500, 1200}, Projection::kPinhole);
   EXPECT_NO_THROW(fishproj::make_crop_camera(ds, image_size(), Box{-300, 0, 2500, 1200},
