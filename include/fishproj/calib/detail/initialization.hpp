@@ -11,7 +11,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -133,7 +132,7 @@ inline bool pose_from_rays(const std::vector<Eigen::Vector3d>& board,
 
   // d x (H b) = A vec(H) with A = b^T kron [d]x: three rows per point (rank two). The normal
   // equations sum A^T A = (b b^T) kron ([d]x^T [d]x) = (b b^T) kron (I - d d^T) for a unit d;
-  // vec(H) is the eigenvector of their smallest eigenvalue.
+  // vec(H) is their singular vector of the smallest singular value.
   Eigen::Matrix<double, 9, 9> ata = Eigen::Matrix<double, 9, 9>::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d b = N * Eigen::Vector3d(board[i].x(), board[i].y(), 1.0);
@@ -142,10 +141,12 @@ inline bool pose_from_rays(const std::vector<Eigen::Vector3d>& board,
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c <= r; ++c) ata.block<3, 3>(3 * r, 3 * c) += (b[r] * b[c]) * p;
   }
-  // (Only the lower triangle is filled: the solver reads no other.)
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> eig(ata);
-  if (eig.info() != Eigen::Success) return false;
-  const Eigen::Matrix<double, 9, 1> h = eig.eigenvectors().col(0);
+  // The loop filled the lower triangle. (JacobiSVD rather than SelfAdjointEigenSolver: the
+  // latter's tridiagonalisation trips GCC 12's -Wmaybe-uninitialized inside Eigen at -O3
+  // -march=native with AVX-512.)
+  const Eigen::Matrix<double, 9, 9> full = ata.selfadjointView<Eigen::Lower>();
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 9, 9>> normal_svd(full, Eigen::ComputeFullV);
+  const Eigen::Matrix<double, 9, 1> h = normal_svd.matrixV().col(8);
   Eigen::Matrix3d H = Eigen::Map<const Eigen::Matrix3d>(h.data()) * N;
   // The rays point towards the board: H b has a positive component along each ray.
   double side = 0;

@@ -5,7 +5,6 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -34,8 +33,11 @@ inline double spread_ratio(const std::vector<Eigen::Vector2d>& points) {
   mean /= double(points.size());
   Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
   for (const auto& p : points) scatter += (p - mean) * (p - mean).transpose();
-  const Eigen::Vector2d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(scatter).eigenvalues();
-  return ev[1] > 0 ? std::sqrt(std::max(ev[0], 0.0) / ev[1]) : 0.0;
+  // The eigenvalues of the symmetric 2x2 in closed form.
+  const double mean_ev = 0.5 * (scatter(0, 0) + scatter(1, 1));
+  const double half_gap = std::hypot(0.5 * (scatter(0, 0) - scatter(1, 1)), scatter(0, 1));
+  const double large = mean_ev + half_gap, small = std::max(mean_ev - half_gap, 0.0);
+  return large > 0 ? std::sqrt(small / large) : 0.0;
 }
 
 /// The first problem found, or an empty string: fewer than min_views views, a view with
