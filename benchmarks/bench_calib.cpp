@@ -154,28 +154,22 @@ void BM_OpenCvOmnidir(benchmark::State& state, const char* lens) {
 }
 #endif
 
-BENCHMARK_CAPTURE(BM_FishprojDs, 20views, "mv_2p4mp_195")
-    ->Name("calib/ds/20views")
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OpenCvFisheye, 20views, "mv_2p4mp_195")
-    ->Name("calib/opencv_fisheye/20views")
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_FishprojDs, 20views_past90, "tumvi_512_cam0")
-    ->Name("calib/ds/20views_past90")
-    ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_OpenCvFisheye, 20views_past90, "tumvi_512_cam0")
-    ->Name("calib/opencv_fisheye/20views_past90")
-    ->Unit(benchmark::kMillisecond);
+// Seconds per omnidir run: one iteration is enough there.
+[[maybe_unused]] const bool registered = [] {
+  for (const auto& [set, lens] :
+       {std::pair{"20views", "mv_2p4mp_195"}, std::pair{"20views_past90", "tumvi_512_cam0"}}) {
+    const std::string suffix = std::string("/") + set;
+    benchmark::RegisterBenchmark(("calib/ds" + suffix).c_str(), BM_FishprojDs, lens)
+        ->Unit(benchmark::kMillisecond);
+    benchmark::RegisterBenchmark(("calib/opencv_fisheye" + suffix).c_str(), BM_OpenCvFisheye, lens)
+        ->Unit(benchmark::kMillisecond);
 #ifdef FISHPROJ_BENCH_OMNIDIR
-// Seconds per run: one iteration is enough.
-BENCHMARK_CAPTURE(BM_OpenCvOmnidir, 20views, "mv_2p4mp_195")
-    ->Name("calib/opencv_omnidir/20views")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK_CAPTURE(BM_OpenCvOmnidir, 20views_past90, "tumvi_512_cam0")
-    ->Name("calib/opencv_omnidir/20views_past90")
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
+    benchmark::RegisterBenchmark(("calib/opencv_omnidir" + suffix).c_str(), BM_OpenCvOmnidir, lens)
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(1);
 #endif
+  }
+  return true;
+}();
 
 }  // namespace

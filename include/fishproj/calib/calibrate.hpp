@@ -118,7 +118,20 @@ struct CalibrationResult {
 /// projection; KB4: k = 0) unprojects every corner to a unit ray; each view's pose comes from
 /// the ray-to-plane homography; the focal length with the smallest truncated reprojection error
 /// wins. Working with rays, it handles corners more than 90 degrees off the axis (lenses up to
-/// about 200 degrees) without a guess.
+/// about 200 degrees) without a guess. The grid is 20 % steps, then 4 % around the best, each
+/// step scored on at most 16 corners per view.
+///
+/// DS only: its cost along xi is a long valley with a stationary point at xi = 0 and often a
+/// minimum on each side that fits equally well (see CalibrationModelTraits<DoubleSphere>), so
+/// the solve runs from xi = -0.2 and from xi = +0.2; the lower cost wins, a tie
+/// (CalibrationOptions::tie_delta_chi2) goes to the smaller xi, and the other minimum is
+/// reported in CalibrationResult::other_minimum.
+///
+/// Conventions: pixel centres at integer coordinates; residual = projected - observed;
+/// rms_px and view_rms_px are sqrt(mean |r|^2) per corner (OpenCV's calibrate RMS); sigma_px
+/// and the standard deviations are per coordinate. The standard deviations are the Ceres
+/// covariance (with the robust loss applied) scaled by the inliers' residual variance
+/// sum |r|^2 / (2 inliers - free parameters).
 ///
 /// \param width, height the image size in pixels.
 /// \throws CalibrationError on unusable input or when initialisation or the solve fails.

@@ -39,11 +39,9 @@ namespace fishproj {
 template <template <class> class ModelT>
 struct CalibrationModelTraits;
 
-template <>
-struct CalibrationModelTraits<Pinhole> {
-  static std::vector<const char*> names() { return {"fx", "fy", "cx", "cy"}; }
-  static Eigen::Vector4d start(double f, double cx, double cy) { return {f, f, cx, cy}; }
-  static std::vector<std::array<double, 3>> bounds() { return {}; }
+namespace detail::calib {
+/// The traits of a model whose cost has no known second minimum.
+struct NoProfile {
   static constexpr int kProfileIndex = -1;
   static std::vector<double> profile() { return {}; }
   template <class Params>
@@ -53,12 +51,20 @@ struct CalibrationModelTraits<Pinhole> {
     return 0;
   }
 };
+}  // namespace detail::calib
+
+template <>
+struct CalibrationModelTraits<Pinhole> : detail::calib::NoProfile {
+  static std::vector<const char*> names() { return {"fx", "fy", "cx", "cy"}; }
+  static Eigen::Vector4d start(double f, double cx, double cy) { return {f, f, cx, cy}; }
+  static std::vector<std::array<double, 3>> bounds() { return {}; }
+};
 
 template <>
 struct CalibrationModelTraits<Equidistant> : CalibrationModelTraits<Pinhole> {};
 
 template <>
-struct CalibrationModelTraits<KannalaBrandt4> {
+struct CalibrationModelTraits<KannalaBrandt4> : detail::calib::NoProfile {
   static std::vector<const char*> names() {
     return {"fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"};
   }
@@ -67,14 +73,6 @@ struct CalibrationModelTraits<KannalaBrandt4> {
     return (Eigen::Matrix<double, 8, 1>() << f, f, cx, cy, 0, 0, 0, 0).finished();
   }
   static std::vector<std::array<double, 3>> bounds() { return {}; }
-  static constexpr int kProfileIndex = -1;
-  static std::vector<double> profile() { return {}; }
-  template <class Params>
-  static void move_to(Params&, double) {}
-  template <class Params>
-  static double preference(const Params&) {
-    return 0;
-  }
 };
 
 template <>
