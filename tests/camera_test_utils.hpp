@@ -447,6 +447,34 @@ double unproject_error_scale(const Model& cam,
   return double(T(1) + d_uv.norm() * ((uv - c).norm() + c.norm()));
 }
 
+template <class Op, class Model>
+double error_scale(const Model& cam, const Eigen::Matrix<typename Model::Scalar, Op::kIn, 1>& x) {
+  if constexpr (Op::kIn == 3) {
+    return project_error_scale(cam, x);
+  } else {
+    return unproject_error_scale(cam, x);
+  }
+}
+
+/// How far Op (project or unproject) at x in T is from the same in long double, in units of
+/// eps of T times error_scale(): the rounding the operation cannot avoid. Infinite when
+/// either evaluation is invalid.
+template <class Op, class Model>
+double rounding_error(const Model& cam,
+                      const Eigen::Matrix<typename Model::Scalar, Op::kIn, 1>& x) {
+  using T = typename Model::Scalar;
+  using L = long double;
+  const auto cam_l = cast_model<L>(cam);
+  const Eigen::Matrix<L, Op::kIn, 1> x_l = x.template cast<L>();
+  Eigen::Matrix<T, Op::kOut, 1> y;
+  Eigen::Matrix<L, Op::kOut, 1> y_l;
+  if (!Op::call(cam, x, y) || !Op::call(cam_l, x_l, y_l)) {
+    return std::numeric_limits<double>::infinity();
+  }
+  const L eps = std::numeric_limits<T>::epsilon();
+  return double((y.template cast<L>() - y_l).norm() / (eps * error_scale<Op>(cam_l, x_l)));
+}
+
 /// ||(A - B) diag(c)||_F / ||B diag(c)||_F: the error relative to the size of the Jacobian,
 /// each column weighted by the typical size c_j of its variable (absolute when B is 0).
 template <class MA, class MB, class C>

@@ -125,30 +125,26 @@ void expect_recovers(const Params6& truth, const Params6& k,
   }
 }
 
-TEST(CameraCeres, AutoDiffFitRecoversDoubleSphereIntrinsics) {
+/// Fits from 300 exact projections over 95 degrees with the cost functions make_cost makes.
+template <class MakeCost>
+void expect_fit_recovers_the_lens(MakeCost&& make_cost) {
   const Params6 truth = examples::lens("mv_2p4mp_195").params();
   const Observations obs = observe(DoubleSphere<double>(truth), 300);
   ceres::Solver::Summary summary;
-  const Params6 k = fit(
-      obs,
-      [](const Eigen::Vector3d& p, const Eigen::Vector2d& uv) {
-        return new ceres::AutoDiffCostFunction<DsReprojection, 2, 6>(new DsReprojection{p, uv});
-      },
-      &summary);
+  const Params6 k = fit(obs, make_cost, &summary);
   expect_recovers(truth, k, summary);
 }
 
+TEST(CameraCeres, AutoDiffFitRecoversDoubleSphereIntrinsics) {
+  expect_fit_recovers_the_lens([](const Eigen::Vector3d& p, const Eigen::Vector2d& uv) {
+    return new ceres::AutoDiffCostFunction<DsReprojection, 2, 6>(new DsReprojection{p, uv});
+  });
+}
+
 TEST(CameraCeres, AnalyticFitRecoversDoubleSphereIntrinsics) {
-  const Params6 truth = examples::lens("mv_2p4mp_195").params();
-  const Observations obs = observe(DoubleSphere<double>(truth), 300);
-  ceres::Solver::Summary summary;
-  const Params6 k = fit(
-      obs,
-      [](const Eigen::Vector3d& p, const Eigen::Vector2d& uv) {
-        return new DsReprojectionAnalytic(p, uv);
-      },
-      &summary);
-  expect_recovers(truth, k, summary);
+  expect_fit_recovers_the_lens([](const Eigen::Vector3d& p, const Eigen::Vector2d& uv) {
+    return new DsReprojectionAnalytic(p, uv);
+  });
 }
 
 /// Ceres's GradientChecker compares the analytic cost function's Jacobian with its own

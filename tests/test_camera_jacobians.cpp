@@ -207,76 +207,68 @@ TYPED_TEST(CameraJacobians, DownEveryPowerOfTenOntoThePolesOfTheCylinder) {
   }
 }
 
-/// Jacobians of every shape Ceres and users hand in give the same numbers: row-major maps over
-/// raw arrays (Ceres's layout), column-major matrices, blocks of a larger matrix, dynamic
-/// matrices; either Jacobian alone; typed null pointers (Ceres passes null for blocks it does
-/// not need). The outputs do not depend on which Jacobians are asked for.
+/// Jacobians of every shape Ceres and users hand in give the same numbers through Op
+/// (project or unproject): row-major maps over raw arrays (Ceres's layout), column-major
+/// matrices, blocks of a larger matrix, dynamic matrices; either Jacobian alone; typed null
+/// pointers (Ceres passes null for blocks it does not need). The output does not depend on
+/// which Jacobians are asked for.
+template <class Op, class Model>
+void expect_every_layout_agrees(const Model& cam,
+                                const Eigen::Matrix<typename Model::Scalar, Op::kIn, 1>& x) {
+  using T = typename Model::Scalar;
+  constexpr int kIn = Op::kIn, kOut = Op::kOut, kN = Model::kNumParams;
+  using Y = Eigen::Matrix<T, kOut, 1>;
+  using DX = Eigen::Matrix<T, kOut, kIn>;
+  using DK = Eigen::Matrix<T, kOut, kN>;
+  using RowMajorDX = Eigen::Matrix<T, kOut, kIn, Eigen::RowMajor>;
+  using RowMajorDK = Eigen::Matrix<T, kOut, kN, Eigen::RowMajor>;
+  Y y, y_plain;
+  DX d_x;
+  DK d_k;
+  ASSERT_TRUE(Op::call(cam, x, y, &d_x, &d_k));
+  ASSERT_TRUE(Op::call(cam, x, y_plain));
+  EXPECT_EQ(y, y_plain);
+
+  T raw_x[kOut * kIn], raw_k[kOut * kN], raw_y[kOut];
+  Eigen::Map<RowMajorDX> map_x(raw_x);
+  Eigen::Map<RowMajorDK> map_k(raw_k);
+  Eigen::Map<Y> map_y(raw_y);
+  ASSERT_TRUE(Op::call(cam, x, map_y, &map_x, &map_k));
+  EXPECT_EQ(Y(map_y), y);
+  EXPECT_EQ(RowMajorDX(map_x), RowMajorDX(d_x));
+  EXPECT_EQ(RowMajorDK(map_k), RowMajorDK(d_k));
+
+  Eigen::Matrix<T, kOut + 2, kIn + kN> big = Eigen::Matrix<T, kOut + 2, kIn + kN>::Zero();
+  auto block_x = big.template block<kOut, kIn>(1, 0);
+  auto block_k = big.template block<kOut, kN>(1, kIn);
+  ASSERT_TRUE(Op::call(cam, x, y, &block_x, &block_k));
+  EXPECT_EQ(block_x, d_x);
+  EXPECT_EQ(block_k, d_k);
+  EXPECT_TRUE(big.row(0).isZero(0) && big.row(kOut + 1).isZero(0)) << "wrote outside";
+
+  DX only_x;
+  Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> only_k(kOut, kN);
+  ASSERT_TRUE(Op::call(cam, x, y, &only_x));
+  EXPECT_EQ(only_x, d_x);
+  ASSERT_TRUE(Op::call(cam, x, y, static_cast<DX*>(nullptr), &only_k));
+  EXPECT_EQ(only_k, d_k);
+  ASSERT_TRUE(Op::call(cam, x, y, static_cast<Eigen::Map<RowMajorDX>*>(nullptr),
+                       static_cast<Eigen::Map<RowMajorDK>*>(nullptr)));
+  EXPECT_EQ(y, y_plain);
+}
+
 TYPED_TEST(CameraJacobians, EveryJacobianLayoutGivesTheSameNumbers) {
   using Model = TypeParam;
   using T = typename Model::Scalar;
-  constexpr int kN = Model::kNumParams;
-  using RowMajor23 = Eigen::Matrix<T, 2, 3, Eigen::RowMajor>;
-  using RowMajor2N = Eigen::Matrix<T, 2, kN, Eigen::RowMajor>;
-  using RowMajor32 = Eigen::Matrix<T, 3, 2, Eigen::RowMajor>;
-  using RowMajor3N = Eigen::Matrix<T, 3, kN, Eigen::RowMajor>;
   Rng rng(20240503);
   for (const auto& k : SpecOf<Model>::param_sets()) {
     const Model cam(k.template cast<T>());
     for (int i = 0; i < 50; ++i) {
       const Eigen::Matrix<T, 3, 1> p = sample_point<Model>(rng, k, Band::kAll).template cast<T>();
-      Eigen::Matrix<T, 2, 1> uv, uv_plain, uv_map;
-      Eigen::Matrix<T, 2, 3> d_p;
-      Eigen::Matrix<T, 2, kN> d_k;
-      ASSERT_TRUE(cam.project(p, uv, &d_p, &d_k));
-      ASSERT_TRUE(cam.project(p, uv_plain));
-      EXPECT_EQ(uv, uv_plain);
-
-      T raw_p[6], raw_k[2 * kN];
-      Eigen::Map<RowMajor23> map_p(raw_p);
-      Eigen::Map<RowMajor2N> map_k(raw_k);
-      Eigen::Map<Eigen::Matrix<T, 2, 1>> uv_out(uv_map.data());
-      ASSERT_TRUE(cam.project(p, uv_out, &map_p, &map_k));
-      EXPECT_EQ(uv_map, uv);
-      EXPECT_EQ(RowMajor23(map_p), RowMajor23(d_p));
-      EXPECT_EQ(RowMajor2N(map_k), RowMajor2N(d_k));
-
-      Eigen::Matrix<T, 4, 3 + kN> big = Eigen::Matrix<T, 4, 3 + kN>::Zero();
-      auto block_p = big.template block<2, 3>(1, 0);
-      auto block_k = big.template block<2, kN>(1, 3);
-      ASSERT_TRUE(cam.project(p, uv, &block_p, &block_k));
-      EXPECT_EQ(block_p, d_p);
-      EXPECT_EQ(block_k, d_k);
-      EXPECT_TRUE(big.row(0).isZero(0) && big.row(3).isZero(0)) << "wrote outside the block";
-
-      Eigen::Matrix<T, 2, 3> only_p;
-      Eigen::Matrix<T, Eigen::Dynamic, Eigen::Dynamic> only_k(2, kN);
-      ASSERT_TRUE(cam.project(p, uv, &only_p));
-      EXPECT_EQ(only_p, d_p);
-      ASSERT_TRUE(cam.project(p, uv, static_cast<Eigen::Matrix<T, 2, 3>*>(nullptr), &only_k));
-      EXPECT_EQ(only_k, d_k);
-      ASSERT_TRUE(cam.project(p, uv, static_cast<Eigen::Map<RowMajor23>*>(nullptr),
-                              static_cast<Eigen::Map<RowMajor2N>*>(nullptr)));
-      EXPECT_EQ(uv, uv_plain);
-
-      // The same for unproject, at the image of p.
-      Eigen::Matrix<T, 3, 1> ray, ray_plain;
-      Eigen::Matrix<T, 3, 2> d_uv;
-      Eigen::Matrix<T, 3, kN> d_rk;
-      ASSERT_TRUE(cam.unproject(uv_plain, ray, &d_uv, &d_rk));
-      ASSERT_TRUE(cam.unproject(uv_plain, ray_plain));
-      EXPECT_EQ(ray, ray_plain);
-      T raw_uv[6], raw_rk[3 * kN];
-      Eigen::Map<RowMajor32> map_uv(raw_uv);
-      Eigen::Map<RowMajor3N> map_rk(raw_rk);
-      ASSERT_TRUE(cam.unproject(uv_plain, ray, &map_uv, &map_rk));
-      EXPECT_EQ(ray, ray_plain);
-      EXPECT_EQ(RowMajor32(map_uv), RowMajor32(d_uv));
-      EXPECT_EQ(RowMajor3N(map_rk), RowMajor3N(d_rk));
-      Eigen::Matrix<T, 3, kN> only_rk;
-      ASSERT_TRUE(
-          cam.unproject(uv_plain, ray, static_cast<Eigen::Map<RowMajor32>*>(nullptr), &only_rk));
-      EXPECT_EQ(only_rk, d_rk);
-      EXPECT_EQ(ray, ray_plain);
+      expect_every_layout_agrees<ProjectOp>(cam, p);
+      Eigen::Matrix<T, 2, 1> uv;
+      ASSERT_TRUE(cam.project(p, uv));
+      expect_every_layout_agrees<UnprojectOp>(cam, uv);
     }
   }
 }

@@ -85,32 +85,19 @@ constexpr int kSamples = 2000;  // per parameter set and band
 TYPED_TEST(CameraModels, AccurateToTheLastBitsAgainstLongDouble) {
   using Model = TypeParam;
   using T = typename Model::Scalar;
-  using ModelL = RebindT<Model, long double>;
   MaxError uv_err, ray_err;
   Rng rng(1);
   for (const auto& k : SpecOf<Model>::param_sets()) {
     const Model cam(k.template cast<T>());
-    const auto cam_d = cast_model<double>(cam);
-    const ModelL cam_l = cast_model<long double>(cam);
     for (const Band band : {Band::kAll, Band::kBoundary}) {
       for (int i = 0; i < kSamples; ++i) {
         const Eigen::Matrix<T, 3, 1> p = sample_point<Model>(rng, k, band).template cast<T>();
-        const Eigen::Vector3d p_d = p.template cast<double>();
         Eigen::Matrix<T, 2, 1> uv;
-        Eigen::Matrix<long double, 2, 1> uv_l;
-        ASSERT_TRUE(cam.project(p, uv));
-        ASSERT_TRUE(cam_l.project(p.template cast<long double>(), uv_l));
-        const double e_uv = double((uv.template cast<long double>() - uv_l).norm());
-        uv_err.update(e_uv / (eps<T>() * project_error_scale(cam_d, p_d)), "point " + str(p_d));
-
-        const Eigen::Vector2d uv_d = uv.template cast<double>();
         Eigen::Matrix<T, 3, 1> ray;
-        Eigen::Matrix<long double, 3, 1> ray_l;
-        ASSERT_TRUE(cam.unproject(uv, ray));
-        ASSERT_TRUE(cam_l.unproject(uv.template cast<long double>(), ray_l));
-        const double e_ray = double((ray.template cast<long double>() - ray_l).norm());
-        ray_err.update(e_ray / (eps<T>() * unproject_error_scale(cam_d, uv_d)),
-                       "pixel " + str(uv_d));
+        ASSERT_TRUE(cam.project(p, uv) && cam.unproject(uv, ray));
+        uv_err.update(rounding_error<ProjectOp>(cam, p), "point " + str(p.template cast<double>()));
+        ray_err.update(rounding_error<UnprojectOp>(cam, uv),
+                       "pixel " + str(uv.template cast<double>()));
         EXPECT_NEAR(double(ray.norm()), 1.0, 4 * eps<T>()) << "a ray is unit";
       }
     }

@@ -30,29 +30,26 @@ template <class Model>
 class CameraValidity : public ::testing::Test {};
 TYPED_TEST_SUITE(CameraValidity, AllModels);
 
-/// project() and unproject() give the same flag with and without Jacobians.
+/// The flag of Op (project or unproject) at x, which is the same with and without Jacobians.
+template <class Op, class Model, class X>
+bool flag(const Model& cam, const X& x) {
+  using T = typename Model::Scalar;
+  Eigen::Matrix<T, Op::kOut, 1> y;
+  Eigen::Matrix<T, Op::kOut, Op::kIn> d_x;
+  Eigen::Matrix<T, Op::kOut, Model::kNumParams> d_k;
+  const bool plain = Op::call(cam, x, y);
+  EXPECT_EQ(plain, Op::call(cam, x, y, &d_x, &d_k)) << str(x.template cast<double>());
+  return plain;
+}
+
 template <class Model, class P>
 bool project_flag(const Model& cam, const P& p) {
-  using T = typename Model::Scalar;
-  Eigen::Matrix<T, 2, 1> uv;
-  Eigen::Matrix<T, 2, 3> d_p;
-  Eigen::Matrix<T, 2, Model::kNumParams> d_k;
-  const bool plain = cam.project(p, uv);
-  const bool with_jacobians = cam.project(p, uv, &d_p, &d_k);
-  EXPECT_EQ(plain, with_jacobians) << str(p.template cast<double>());
-  return plain;
+  return flag<ProjectOp>(cam, p);
 }
 
 template <class Model, class U>
 bool unproject_flag(const Model& cam, const U& uv) {
-  using T = typename Model::Scalar;
-  Eigen::Matrix<T, 3, 1> ray;
-  Eigen::Matrix<T, 3, 2> d_uv;
-  Eigen::Matrix<T, 3, Model::kNumParams> d_k;
-  const bool plain = cam.unproject(uv, ray);
-  const bool with_jacobians = cam.unproject(uv, ray, &d_uv, &d_k);
-  EXPECT_EQ(plain, with_jacobians) << str(uv.template cast<double>());
-  return plain;
+  return flag<UnprojectOp>(cam, uv);
 }
 
 TYPED_TEST(CameraValidity, OriginNanAndInfinityAreInvalid) {
@@ -250,7 +247,7 @@ bool jacobian_close(const A& a, const B& b, const C& col_scale, long double floo
 
 /// Fuzzing every model with inputs of every magnitude: whenever the flag is true, the outputs
 /// and both Jacobians are finite, the ray is unit and the output agrees with a long double
-/// evaluation to the accuracy of the accuracy tests (4 eps of the error scale), the
+/// evaluation to the accuracy of the accuracy tests (rounding_error() below 4), the
 /// Jacobians to sqrt(eps) — never a "valid" NaN, overflow or half-precise result.
 TYPED_TEST(CameraValidity, ValidNeverComesWithANonFiniteOrInaccurateOutput) {
   using Model = TypeParam;
@@ -275,13 +272,12 @@ TYPED_TEST(CameraValidity, ValidNeverComesWithANonFiniteOrInaccurateOutput) {
         ++valid_project;
         const std::string at = "point " + str(p.template cast<double>());
         ASSERT_TRUE(uv.allFinite() && d_p.allFinite() && d_k.allFinite()) << at;
+        ASSERT_LE(rounding_error<ProjectOp>(cam, p), 4) << at;
         const Eigen::Matrix<long double, 3, 1> p_l = p.template cast<long double>();
         Eigen::Matrix<long double, 2, 1> uv_l;
         Eigen::Matrix<long double, 2, 3> d_p_l;
         Eigen::Matrix<long double, 2, kN> d_k_l;
-        ASSERT_TRUE(cam_l.project(p_l, uv_l, &d_p_l, &d_k_l)) << at;
-        const double err = double((uv.template cast<long double>() - uv_l).norm());
-        ASSERT_LE(err, 4 * eps<T>() * project_error_scale(cam_l, p_l)) << at;
+        cam_l.project(p_l, uv_l, &d_p_l, &d_k_l);
         ASSERT_TRUE(jacobian_close(d_p, d_p_l, ones3, 0) && jacobian_close(d_k, d_k_l, k_scale, 0))
             << at;
       }
@@ -295,13 +291,12 @@ TYPED_TEST(CameraValidity, ValidNeverComesWithANonFiniteOrInaccurateOutput) {
         const std::string at = "pixel " + str(pixel.template cast<double>());
         ASSERT_TRUE(ray.allFinite() && d_uv.allFinite() && d_rk.allFinite()) << at;
         ASSERT_NEAR(double(ray.norm()), 1.0, 4 * eps<T>()) << at;
+        ASSERT_LE(rounding_error<UnprojectOp>(cam, pixel), 4) << at;
         const Eigen::Matrix<long double, 2, 1> pixel_l = pixel.template cast<long double>();
         Eigen::Matrix<long double, 3, 1> ray_l;
         Eigen::Matrix<long double, 3, 2> d_uv_l;
         Eigen::Matrix<long double, 3, kN> d_rk_l;
-        ASSERT_TRUE(cam_l.unproject(pixel_l, ray_l, &d_uv_l, &d_rk_l)) << at;
-        const double err = double((ray.template cast<long double>() - ray_l).norm());
-        ASSERT_LE(err, 4 * eps<T>() * unproject_error_scale(cam_l, pixel_l)) << at;
+        cam_l.unproject(pixel_l, ray_l, &d_uv_l, &d_rk_l);
         // A unit ray moves by about 1 / (1 + |m|) when m moves by 1 (fx pixels).
         const long double m = ((pixel_l - cam_l.params().template segment<2>(2)).array() /
                                cam_l.params().template head<2>().array())
