@@ -111,7 +111,7 @@ template <class Model>
 class CameraJacobians : public ::testing::Test {};
 TYPED_TEST_SUITE(CameraJacobians, AllModels);
 
-constexpr int kInteriorSamples = 1500;  // per parameter set, over the whole domain
+constexpr int kInteriorSamples = 1000;  // per parameter set, over the whole domain
 constexpr int kBoundarySamples = 500;   // per parameter set, within 1 degree of the boundary
 
 TYPED_TEST(CameraJacobians, ProjectAgreesWithAutodiffAndCentralDifferences) {

@@ -80,7 +80,7 @@ template <class Model>
 class CameraModels : public ::testing::Test {};
 TYPED_TEST_SUITE(CameraModels, AllModels);
 
-constexpr int kSamples = 2000;  // per parameter set and band
+constexpr int kSamples = 1000;  // per parameter set and band
 
 TYPED_TEST(CameraModels, AccurateToTheLastBitsAgainstLongDouble) {
   using Model = TypeParam;

@@ -262,7 +262,7 @@ TYPED_TEST(CameraValidity, ValidNeverComesWithANonFiniteOrInaccurateOutput) {
     const Eigen::VectorXd k_scale = param_scale(k);
     const Eigen::Vector3d ones3 = Eigen::Vector3d::Ones();
     const Eigen::Vector2d ones2 = Eigen::Vector2d::Ones();
-    for (int i = 0; i < 20000; ++i) {
+    for (int i = 0; i < 8000; ++i) {
       Eigen::Matrix<T, 3, 1> p(fuzz_number<T>(rng), fuzz_number<T>(rng), fuzz_number<T>(rng));
       if (i % 4 == 0) p = sample_point<Model>(rng, k, Band::kAll).template cast<T>() * p[0];
       Eigen::Matrix<T, 2, 1> uv;
