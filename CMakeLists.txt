@@ -61,6 +61,11 @@ if(FISHPROJ_SANITIZE)
   target_compile_options(fishproj_dev_flags INTERFACE
     -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(fishproj_dev_flags INTERFACE -fsanitize=address,undefined)
+  # Under ASan Eigen switches to its own aligned malloc, while the prebuilt Ceres frees with
+  # plain free() the Eigen matrices it resizes through our (interposed) instantiations, e.g. in
+  # ceres::Covariance: a bad-free. ASan's malloc aligns to 16 bytes, all Eigen needs without
+  # -march flags (which this build does not set).
+  target_compile_definitions(fishproj_dev_flags INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 if(FISHPROJ_BUILD_TESTS)

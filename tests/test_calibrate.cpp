@@ -7,6 +7,7 @@
 #include <Eigen/SVD>
 #include <cmath>
 #include <fishproj/calib/calibrate.hpp>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>

@@ -48,7 +48,8 @@ struct CalibrationView {
 enum class RobustLoss { kNone, kHuber, kCauchy };
 
 struct CalibrationOptions {
-  /// Starting intrinsics in the model's storage order; empty: found by the focal-length search.
+  /// Starting intrinsics in the model's storage order: one solve from them. Empty: found by the
+  /// focal-length search (for DS, then solved from both sides of xi = 0).
   Eigen::VectorXd initial_params;
   /// Parameters held at their starting value, by name ("fx", "cx", "xi", "k3", ...).
   std::vector<std::string> fixed;
@@ -100,7 +101,7 @@ struct CalibrationResult {
   /// 4 these views cannot tell the two apart: add views near the edge of the image.
   std::optional<Eigen::VectorXd> other_minimum;
   double other_minimum_delta_chi2 = 0;
-  int iterations = 0;         ///< solver iterations, all starts together
+  int iterations = 0;         ///< solver iterations, every start and stage together
   std::string solver_report;  ///< Ceres's brief report of the final solve
 };
 
@@ -305,6 +306,7 @@ CalibrationResult calibrate(int width, int height, const std::vector<Calibration
   // Starts for the final solve: the start itself, or one per profile value, each first fitted
   // with the profile parameter held (see CalibrationModelTraits<DoubleSphere>).
   std::vector<BundleState<typename Model::Params>> starts;
+  int iterations = 0;
   constexpr int kP = Traits::kProfileIndex;
   if (kP >= 0 && !guessed && std::find(fixed.begin(), fixed.end(), kP) == fixed.end()) {
     std::vector<int> held = fixed;
@@ -312,46 +314,50 @@ CalibrationResult calibrate(int width, int height, const std::vector<Calibration
     for (const double value : Traits::profile()) {
       problem.set_state(start);
       Traits::move_to(problem.k(), value);
-      if (problem.solve(held, true, cb).IsSolutionUsable()) starts.push_back(problem.state());
+      const ceres::Solver::Summary coarse = problem.solve(held, true, cb);
+      iterations += int(coarse.iterations.size());
+      if (coarse.IsSolutionUsable()) starts.push_back(problem.state());
     }
   }
   if (starts.empty()) starts.push_back(start);
 
-  ceres::Solver::Summary summary;
-  std::vector<std::pair<double, BundleState<typename Model::Params>>> solutions;  // by cost
-  int iterations = 0;
+  struct Solution {
+    double cost;
+    BundleState<typename Model::Params> state;
+    std::string report;
+  };
+  std::vector<Solution> solutions;
+  std::string failure;
   for (const auto& s : starts) {
     problem.set_state(s);
     const ceres::Solver::Summary trial = problem.solve(fixed, false, cb);
     iterations += int(trial.iterations.size());
-    if (trial.IsSolutionUsable()) {
-      if (solutions.empty() || trial.final_cost < solutions.front().first) summary = trial;
-      solutions.emplace_back(trial.final_cost, problem.state());
-    } else if (solutions.empty()) {
-      summary = trial;
-    }
+    if (trial.IsSolutionUsable())
+      solutions.push_back({trial.final_cost, problem.state(), trial.BriefReport()});
+    else
+      failure = trial.message;
   }
-  if (solutions.empty()) fail("the solver failed: " + summary.message);
+  if (solutions.empty()) fail("the solver failed: " + failure);
   std::sort(solutions.begin(), solutions.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
+            [](const Solution& a, const Solution& b) { return a.cost < b.cost; });
   // The lowest cost wins, unless another minimum is within tie_delta_chi2 of it and on the
   // model's preferred side.
   std::size_t chosen = 0, other = 0;
   for (std::size_t j = 1; j < solutions.size() && other == 0; ++j)
-    if (((solutions[j].second.k - solutions[0].second.k).cwiseAbs().array() >
-         1e-6 * (1 + solutions[0].second.k.cwiseAbs().array()))
+    if (((solutions[j].state.k - solutions[0].state.k).cwiseAbs().array() >
+         1e-6 * (1 + solutions[0].state.k.cwiseAbs().array()))
             .any())
       other = j;
   double sigma2 = 0;
   if (other != 0) {
-    problem.set_state(solutions[0].second);
+    problem.set_state(solutions[0].state);
     sigma2 = std::max(std::pow(median_sigma(problem.residuals(board, corners)), 2), 1e-300);
-    const double delta_chi2 = 2 * (solutions[other].first - solutions[0].first) / sigma2;
+    const double delta_chi2 = 2 * (solutions[other].cost - solutions[0].cost) / sigma2;
     if (delta_chi2 < options.tie_delta_chi2 &&
-        Traits::preference(solutions[other].second.k) < Traits::preference(solutions[0].second.k))
+        Traits::preference(solutions[other].state.k) < Traits::preference(solutions[0].state.k))
       std::swap(chosen, other);
   }
-  const BundleState<typename Model::Params>& best = solutions[chosen].second;
+  const BundleState<typename Model::Params>& best = solutions[chosen].state;
   problem.set_state(best);
 
   CalibrationResult result;
@@ -360,7 +366,7 @@ CalibrationResult calibrate(int width, int height, const std::vector<Calibration
   result.params = best.k;
   result.param_names.assign(names.begin(), names.end());
   result.iterations = iterations;
-  result.solver_report = summary.BriefReport();
+  result.solver_report = solutions[chosen].report;
   for (const auto& pose : best.poses) result.T_cam_board.push_back(to_isometry(pose));
   result.residuals = problem.residuals(board, corners);
   std::optional<Eigen::MatrixXd> covariance;
@@ -368,9 +374,8 @@ CalibrationResult calibrate(int width, int height, const std::vector<Calibration
   const int num_free = kN - int(fixed.size()) + 6 * int(views.size());
   fill_statistics(options, num_free, covariance, result);
   if (chosen != other) {
-    result.other_minimum = Eigen::VectorXd(solutions[other].second.k);
-    result.other_minimum_delta_chi2 =
-        2 * (solutions[other].first - solutions[chosen].first) / sigma2;
+    result.other_minimum = Eigen::VectorXd(solutions[other].state.k);
+    result.other_minimum_delta_chi2 = 2 * (solutions[other].cost - solutions[chosen].cost) / sigma2;
   }
   return result;
 }
