@@ -236,6 +236,10 @@ TEST(Sampler, SimdPathsEqualPortable) {
       if (kind == 7) x[i] = std::numeric_limits<float>::infinity();
       if (kind == 8) x[i] = y[i] = fishproj::kInvalidCoordinate;
       if (kind == 9) x[i] = std::round(x[i] * 32) / 32 + 1.f / 64;  // ties of the rounding
+      // Just outside, so that runs wholly outside (border without a tap) meet runs with a
+      // tap on the first row or column beyond the image.
+      if (kind == 10) x[i] = -1.f - std::abs(around(rng));
+      if (kind == 11) y[i] = float(h) - 0.1f + std::abs(around(rng));
     }
     const std::uint8_t border[4] = {7, 77, 177, 250};
     std::vector<std::uint8_t> portable(std::size_t(n * channels)), simd(portable.size());

@@ -85,6 +85,14 @@ FISHPROJ_AVX2 void sample_span_u8_avx2(const ImageView<const std::uint8_t>& src,
   const __m256i drop_pad = _mm256_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,
                                             0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
 
+  // Eight border pixels, for groups that lie wholly outside the image.
+  alignas(32) std::uint8_t border_bytes[32];
+  for (int k = 0; k < 32; ++k) border_bytes[k] = border[k % C];
+  const __m256i border_pixels = _mm256_load_si256(reinterpret_cast<const __m256i*>(border_bytes));
+  const __m256i minus_one = _mm256_set1_epi32(-1);
+  const __m256i last_x = _mm256_set1_epi32(src.width - 1),
+                last_y = _mm256_set1_epi32(src.height - 1);
+
   int i = 0;
   for (; offsets_fit && i + 8 <= n; i += 8) {
     // No clamp needed: an out-of-range or NaN product converts to INT_MIN, which fails the
@@ -96,7 +104,21 @@ FISHPROJ_AVX2 void sample_span_u8_avx2(const ImageView<const std::uint8_t>& src,
     const __m256i inside = _mm256_and_si256(_mm256_cmpeq_epi32(_mm256_min_epu32(x0, max_x0), x0),
                                             _mm256_cmpeq_epi32(_mm256_min_epu32(y0, max_y0), y0));
     if (_mm256_movemask_epi8(inside) != -1) {
-      sample_span<C>(src, xs, ys, i, i + 8, border, out);
+      // No tap of a pixel inside the image (the portable path's border case, NaN included):
+      // x0 < -1, x0 > width - 1, y0 < -1 or y0 > height - 1.
+      const __m256i outside = _mm256_or_si256(
+          _mm256_or_si256(_mm256_cmpgt_epi32(minus_one, x0), _mm256_cmpgt_epi32(x0, last_x)),
+          _mm256_or_si256(_mm256_cmpgt_epi32(minus_one, y0), _mm256_cmpgt_epi32(y0, last_y)));
+      std::uint8_t* dst = out + std::ptrdiff_t(i) * C;
+      if (_mm256_movemask_epi8(outside) != -1) {
+        sample_span<C>(src, xs, ys, i, i + 8, border, out);
+      } else if constexpr (C == 4) {
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst), border_pixels);
+      } else {
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(dst), _mm256_castsi256_si128(border_pixels));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(dst + 16),
+                         _mm256_extracti128_si256(border_pixels, 1));
+      }
       continue;
     }
     const __m256i ax = _mm256_and_si256(X, mask31), ay = _mm256_and_si256(Y, mask31);

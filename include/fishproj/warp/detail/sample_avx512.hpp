@@ -97,6 +97,12 @@ FISHPROJ_AVX512 void sample_span_u8_avx512(const ImageView<const std::uint8_t>& 
   const __m512i wv_a0 = avx512_lanes(0, 4, 2), wv_a1 = avx512_lanes(1, 4, 2);
   const __m512i wv_b0 = avx512_lanes(8, 4, 2), wv_b1 = avx512_lanes(9, 4, 2);
   const __mmask64 store_mask = C == 4 ? ~__mmask64(0) : (__mmask64(1) << 48) - 1;
+  // Sixteen border pixels, for groups that lie wholly outside the image.
+  alignas(64) std::uint8_t border_bytes[64];
+  for (int k = 0; k < 64; ++k) border_bytes[k] = border[k % C];
+  const __m512i border_pixels = _mm512_load_si512(border_bytes);
+  const __m512i minus_one = _mm512_set1_epi32(-1);
+  const __m512i width_v = _mm512_set1_epi32(src.width), height_v = _mm512_set1_epi32(src.height);
 
   int i = 0;
   for (; offsets_fit && i + 16 <= n; i += 16) {
@@ -108,7 +114,16 @@ FISHPROJ_AVX512 void sample_span_u8_avx512(const ImageView<const std::uint8_t>& 
     const __mmask16 inside =
         _mm512_cmple_epu32_mask(x0, max_x0) & _mm512_cmple_epu32_mask(y0, max_y0);
     if (inside != 0xFFFF) {
-      sample_span<C>(src, xs, ys, i, i + 16, border, out);
+      // No tap of a pixel inside the image (the portable path's border case, NaN included):
+      // x0 < -1, x0 >= width, y0 < -1 or y0 >= height.
+      const __mmask16 outside =
+          _mm512_cmplt_epi32_mask(x0, minus_one) | _mm512_cmpge_epi32_mask(x0, width_v) |
+          _mm512_cmplt_epi32_mask(y0, minus_one) | _mm512_cmpge_epi32_mask(y0, height_v);
+      if (outside == 0xFFFF) {
+        _mm512_mask_storeu_epi8(out + std::ptrdiff_t(i) * C, store_mask, border_pixels);
+      } else {
+        sample_span<C>(src, xs, ys, i, i + 16, border, out);
+      }
       continue;
     }
     const __m512i ax = _mm512_and_si512(X, mask31), ay = _mm512_and_si512(Y, mask31);
