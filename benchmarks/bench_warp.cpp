@@ -43,7 +43,7 @@ struct Setup {
   }
 };
 
-/// The person 1 m from the lens (the case: the crop zooms out about 5x), or 3 m (about
+/// The person 1 m from the lens (the main case: the crop zooms out about 5x), or 3 m (about
 /// 1.5x, where sampling is not bound by memory traffic).
 const Setup& setup(bool far = false) {
   static const Setup near_person(1.0), far_person(3.0);

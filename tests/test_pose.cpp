@@ -62,7 +62,7 @@ TYPED_TEST_SUITE(ZeroNoise, Scalars);
 // Every projection recovers the absolute pose from exact crop predictions, with the ray
 // formulation, on the study's scenes (all set-ups, all pose kinds), including poses spanning
 // more than 120 degrees. Bound: the solve is exact up to rounding, about cond * eps * distance
-// (cond <= 1e3 here): < 1 mm as the issue asks, and < 1e-6 mm in double.
+// (cond <= 1e3 here): < 1 mm (the requirement), and < 1e-6 mm in double.
 TYPED_TEST(ZeroNoise, EveryProjectionRecoversTheAbsolutePose) {
   using T = TypeParam;
   const Fixture f;

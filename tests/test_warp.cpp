@@ -38,7 +38,7 @@ std::vector<Box> big_lens_boxes() {
 }
 
 /// Mapping error of kInterpolated against kExact over whole 256x256 crops, for every output
-/// projection and box: the bound is 0.05 input pixels. Masks must agree except where
+/// projection and box: the bound is 0.05 input pixels. Masks must agree except where
 /// the exact point is within that distance of the image border.
 TEST(WarpMap, InterpolatedMappingWithinBoundOfExact) {
   const auto ds = big_lens().camera();

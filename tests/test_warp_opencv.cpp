@@ -47,7 +47,7 @@ const Fixture& fixture() {
 double max_difference(const cv::Mat& a, const cv::Mat& b) { return cv::norm(a, b, cv::NORM_INF); }
 
 /// cv::remap (INTER_LINEAR, BORDER_CONSTANT) with the CV_32FC2 map and with the CV_16SC2 +
-/// CV_16UC1 pair gives the fused warp's pixels: the issue asks for 1 grey level; the samplers
+/// CV_16UC1 pair gives the fused warp's pixels within 1 grey level; the samplers
 /// follow cv::remap's arithmetic, so the images are in fact equal.
 TEST(OpenCvInterop, RemapWithExportedMapsMatchesFusedWarp) {
   const Fixture& f = fixture();
