@@ -27,6 +27,7 @@
 #define FISHPROJ_CALIBRATE_HAS_IO 1
 #endif
 
+#include "cli.hpp"
 #include "lenses.hpp"
 #include "render_board.hpp"
 
@@ -340,9 +341,15 @@ int main(int argc, char** argv) {
   CLI::App app{"Calibrate a camera (DS, KB4, equidistant or pinhole) from chessboard images"};
   Settings s;
   app.add_option("--images", s.images, "folder of board images; without it, a rendered demo");
-  app.add_option("--rows", s.rows, "inner corners per column of the board")->capture_default_str();
-  app.add_option("--cols", s.cols, "inner corners per row of the board")->capture_default_str();
-  app.add_option("--square", s.square, "square size in metres")->capture_default_str();
+  app.add_option("--rows", s.rows, "inner corners per column of the board (>= 3)")
+      ->check(CLI::Range(3, 1000))
+      ->capture_default_str();
+  app.add_option("--cols", s.cols, "inner corners per row of the board (>= 3)")
+      ->check(CLI::Range(3, 1000))
+      ->capture_default_str();
+  app.add_option("--square", s.square, "square size in metres")
+      ->check(fishproj::examples::finite_positive())
+      ->capture_default_str();
   app.add_option("--model", s.model, "ds, kb4, equidistant or pinhole")
       ->check(CLI::IsMember({"ds", "kb4", "equidistant", "ef", "pinhole"}))
       ->capture_default_str();
@@ -354,12 +361,15 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"huber", "cauchy", "none"}))
       ->capture_default_str();
   app.add_option("--loss-scale", s.loss_scale, "residual (px) where the robust loss sets in")
+      ->check(fishproj::examples::finite_positive())
       ->capture_default_str();
   app.add_option("--subpix", s.subpix, "cornerSubPix half window (px); 0: none")
+      ->check(CLI::Range(0, 50))
       ->capture_default_str();
   app.add_option("--demo-lens", s.demo_lens, "demo: embedded lens to render through")
       ->capture_default_str();
   app.add_option("--demo-views", s.demo_views, "demo: number of board images")
+      ->check(CLI::Range(3, 200))
       ->capture_default_str();
   app.add_flag("--keep-demo", s.keep_demo, "demo: keep the rendered images");
   CLI11_PARSE(app, argc, argv);

@@ -60,7 +60,9 @@ int main(int argc, char** argv) {
   app.add_option("--lens", lens_name, "embedded lens, when no --camera")->capture_default_str();
   app.add_option("--box", box_text, "person box X,Y,W,H (default: the scene's person)");
   app.add_option("--out", out_path, "output PNG")->capture_default_str();
-  app.add_option("--size", size, "crop side in pixels")->capture_default_str();
+  app.add_option("--size", size, "crop side in pixels")
+      ->check(CLI::Range(16, 4096))
+      ->capture_default_str();
   app.add_option("--margin", margin, "extra room around the box (0: the paper's tight rule)")
       ->capture_default_str();
   app.add_option("--aa", aa, "anti-aliasing: none, supersample, pyramid")->capture_default_str();

@@ -37,6 +37,7 @@
 #include <utility>
 #include <vector>
 
+#include "cli.hpp"
 #include "lenses.hpp"
 #include "skeleton.hpp"
 
@@ -451,10 +452,10 @@ int main(int argc, char** argv) {
   app.add_option("--seed", cfg.seed, "random seed")->capture_default_str();
   app.add_option("--lens", cfg.lens, "embedded lens")->capture_default_str();
   app.add_option("--noise-px", cfg.noise_px, "2D noise sigma in crop pixels")
-      ->check(CLI::NonNegativeNumber)
+      ->check(fishproj::examples::finite_non_negative())
       ->capture_default_str();
   app.add_option("--noise-mm", cfg.noise_mm, "3D noise sigma in mm per axis")
-      ->check(CLI::NonNegativeNumber)
+      ->check(fishproj::examples::finite_non_negative())
       ->capture_default_str();
   app.add_option("--box-margin", cfg.box_margin, "box margin, share of the tight box per side")
       ->check(CLI::Range(0.0, 2.0))

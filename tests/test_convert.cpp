@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fishproj/calib/convert.hpp>
 #include <fishproj/fishproj.hpp>
+#include <limits>
 #include <random>
 
 #include "lenses.hpp"
@@ -256,4 +257,17 @@ TEST(Convert, BadInputThrows) {
   EXPECT_THROW(convert_camera(ds, 512, 512, "ds", o), fishproj::ConversionError);
   o.initial_params = Eigen::VectorXd::Zero(6);  // fx = 0
   EXPECT_THROW(convert_camera(ds, 512, 512, "ds", o), fishproj::ConversionError);
+  // Options out of range, NaN included.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int k = 0; k < 7; ++k) {
+    ConversionOptions bad_options;
+    if (k == 0) bad_options.samples = 1;
+    if (k == 1) bad_options.max_angle_deg = nan;
+    if (k == 2) bad_options.max_angle_deg = 0;
+    if (k == 3) bad_options.max_angle_deg = 181;
+    if (k == 4) bad_options.band_deg = nan;
+    if (k == 5) bad_options.band_deg = -10;
+    if (k == 6) bad_options.max_iterations = 0;
+    EXPECT_THROW(convert_camera(ds, 512, 512, "ds", bad_options), fishproj::ConversionError) << k;
+  }
 }

@@ -22,8 +22,10 @@
 namespace fishproj {
 
 /// Thrown by convert_camera() for unusable input: an unknown target model, an image size
-/// below 2 x 2, a source with no valid pixel, initial_params of the wrong size or out of range,
-/// a target that can represent none of the rays, or a solve that failed from every start.
+/// below 2 x 2, options out of range (samples < 2, max_angle_deg outside (0, 180], band_deg
+/// outside (0, 180], max_iterations < 1, NaN included), a source with no valid pixel,
+/// initial_params of the wrong size or out of range, a target that can represent none of the
+/// rays, or a solve that failed from every start.
 class ConversionError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -253,6 +255,12 @@ ConversionResult fit(const Source& source, int width, int height, const Conversi
   using Params = typename Model::Params;
   const std::string who = std::string("fishproj::convert_camera to '") + Model::kName + "': ";
   if (width < 2 || height < 2) throw ConversionError(who + "image size below 2 x 2");
+  if (o.samples < 2) throw ConversionError(who + "samples must be >= 2");
+  if (!(o.max_angle_deg > 0 && o.max_angle_deg <= 180))
+    throw ConversionError(who + "max_angle_deg must be in (0, 180]");
+  if (!(o.band_deg > 0 && o.band_deg <= 180))
+    throw ConversionError(who + "band_deg must be in (0, 180]");
+  if (o.max_iterations < 1) throw ConversionError(who + "max_iterations must be >= 1");
   ConversionResult result;
   std::vector<Sample> all = sample_source(source, width, height, o, result.samples_dropped);
   if (all.empty()) throw ConversionError(who + "the source camera unprojects no pixel validly");
