@@ -11,15 +11,15 @@
 
 namespace fishproj::examples {
 
-/// A finite number strictly above `lo` (or at least `lo` with `inclusive`).
-inline CLI::Validator finite_above(double lo, bool inclusive) {
-  const std::string bound = (inclusive ? ">= " : "> ") + CLI::detail::to_string(lo);
+/// A finite number > 0, or >= 0 with `allow_zero`.
+inline CLI::Validator finite_number(bool allow_zero) {
+  const std::string bound = allow_zero ? ">= 0" : "> 0";
   return CLI::Validator(
-      [lo, inclusive, bound](std::string& text) -> std::string {
+      [allow_zero, bound](std::string& text) -> std::string {
         char* end = nullptr;
         const double v = std::strtod(text.c_str(), &end);
         const bool number = end != text.c_str() && *end == '\0' && std::isfinite(v);
-        if (!number || (inclusive ? v < lo : v <= lo))
+        if (!number || v < 0 || (v == 0 && !allow_zero))
           return "must be a finite number " + bound + ", got '" + text + "'";
         return {};
       },
@@ -27,8 +27,8 @@ inline CLI::Validator finite_above(double lo, bool inclusive) {
 }
 
 /// A finite number >= 0.
-inline CLI::Validator finite_non_negative() { return finite_above(0, true); }
+inline CLI::Validator finite_non_negative() { return finite_number(true); }
 /// A finite number > 0.
-inline CLI::Validator finite_positive() { return finite_above(0, false); }
+inline CLI::Validator finite_positive() { return finite_number(false); }
 
 }  // namespace fishproj::examples

@@ -172,8 +172,7 @@ std::vector<typename Model::Params> unit_starts() {
 template <class Source>
 std::vector<Sample> sample_source(const Source& source, int width, int height,
                                   const ConversionOptions& o, int& dropped) {
-  const int n_long = std::max(2, o.samples);
-  const double step = double(std::max(width, height) - 1) / double(n_long - 1);
+  const double step = double(std::max(width, height) - 1) / double(o.samples - 1);
   const int nu = std::max(2, int(std::lround((width - 1) / step)) + 1);
   const int nv = std::max(2, int(std::lround((height - 1) / step)) + 1);
   std::vector<Sample> samples;
@@ -204,7 +203,7 @@ inline void fill_errors(const std::vector<Sample>& samples, const std::vector<do
   }
   r.rms_px = std::sqrt(sum / double(samples.size()));
   r.fov_deg = 2 * max_angle;
-  const double band = o.band_deg > 0 ? o.band_deg : 10;
+  const double band = o.band_deg;
   r.bands.resize(std::size_t(std::floor(max_angle / band)) + 1);
   for (std::size_t b = 0; b < r.bands.size(); ++b) {
     r.bands[b].angle_min_deg = band * double(b);

@@ -58,6 +58,17 @@ FISHPROJ_AVX2 inline __m256i avx2_vertical(__m256i top, __m256i bottom, __m256i 
                            10);
 }
 
+/// Stores eight packed pixels of C bytes (the first 8 C bytes of `pixels`).
+template <int C>
+FISHPROJ_AVX2 inline void avx2_store_pixels(std::uint8_t* dst, __m256i pixels) {
+  if constexpr (C == 4) {
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst), pixels);
+  } else {
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(dst), _mm256_castsi256_si128(pixels));
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(dst + 16), _mm256_extracti128_si256(pixels, 1));
+  }
+}
+
 /// Samples pixels [0, n) of a row as sample_span<C>() would, eight at a time.
 /// \pre C is 3 or 4; src is a checked image of C channels.
 template <int C>
@@ -109,15 +120,10 @@ FISHPROJ_AVX2 void sample_span_u8_avx2(const ImageView<const std::uint8_t>& src,
       const __m256i outside = _mm256_or_si256(
           _mm256_or_si256(_mm256_cmpgt_epi32(minus_one, x0), _mm256_cmpgt_epi32(x0, last_x)),
           _mm256_or_si256(_mm256_cmpgt_epi32(minus_one, y0), _mm256_cmpgt_epi32(y0, last_y)));
-      std::uint8_t* dst = out + std::ptrdiff_t(i) * C;
-      if (_mm256_movemask_epi8(outside) != -1) {
-        sample_span<C>(src, xs, ys, i, i + 8, border, out);
-      } else if constexpr (C == 4) {
-        _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst), border_pixels);
+      if (_mm256_movemask_epi8(outside) == -1) {
+        avx2_store_pixels<C>(out + std::ptrdiff_t(i) * C, border_pixels);
       } else {
-        _mm_storeu_si128(reinterpret_cast<__m128i*>(dst), _mm256_castsi256_si128(border_pixels));
-        _mm_storel_epi64(reinterpret_cast<__m128i*>(dst + 16),
-                         _mm256_extracti128_si256(border_pixels, 1));
+        sample_span<C>(src, xs, ys, i, i + 8, border, out);
       }
       continue;
     }
@@ -147,15 +153,11 @@ FISHPROJ_AVX2 void sample_span_u8_avx2(const ImageView<const std::uint8_t>& src,
     const __m256i w03 = _mm256_packs_epi32(q0, q1), w47 = _mm256_packs_epi32(q2, q3);
     __m256i packed = _mm256_packus_epi16(_mm256_permute2x128_si256(w03, w47, 0x20),
                                          _mm256_permute2x128_si256(w03, w47, 0x31));
-    std::uint8_t* dst = out + std::ptrdiff_t(i) * C;
-    if constexpr (C == 4) {
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst), packed);
-    } else {
+    if constexpr (C == 3) {
       packed = _mm256_shuffle_epi8(packed, drop_pad);
       packed = _mm256_permutevar8x32_epi32(packed, _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 7, 7));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(dst), _mm256_castsi256_si128(packed));
-      _mm_storel_epi64(reinterpret_cast<__m128i*>(dst + 16), _mm256_extracti128_si256(packed, 1));
     }
+    avx2_store_pixels<C>(out + std::ptrdiff_t(i) * C, packed);
   }
   sample_span<C>(src, xs, ys, i, n, border, out);
 }
