@@ -205,11 +205,37 @@ TEST(FusedWarp, MapPlusRemapEqualsFused) {
   }
 }
 
+/// Samples the points through every sampler path this CPU runs and expects the portable path's
+/// bytes.
+void expect_simd_paths_equal_portable(const ImageView<const std::uint8_t>& src,
+                                      const std::vector<float>& x, const std::vector<float>& y) {
+  using fishproj::detail::SamplerPath;
+  const int n = int(x.size()), channels = src.channels;
+  const std::uint8_t border[4] = {7, 77, 177, 250};
+  std::vector<std::uint8_t> portable(std::size_t(n * channels)), simd(portable.size());
+  fishproj::detail::sample_row(src, x.data(), y.data(), n, border, portable.data(),
+                               SamplerPath::kPortable);
+  const SamplerPath best = fishproj::detail::sampler_path<std::uint8_t>(channels, true);
+  std::vector<SamplerPath> paths;  // what this CPU runs (an AVX-512 CPU also runs AVX2)
+  if (best == SamplerPath::kAvx2 || best == SamplerPath::kAvx512)
+    paths.push_back(SamplerPath::kAvx2);
+  if (best == SamplerPath::kAvx512) paths.push_back(SamplerPath::kAvx512);
+  for (SamplerPath path : paths) {
+    std::fill(simd.begin(), simd.end(), std::uint8_t(0));
+    fishproj::detail::sample_row(src, x.data(), y.data(), n, border, simd.data(), path);
+    for (int i = 0; i < n * channels; ++i) {
+      ASSERT_EQ(portable[std::size_t(i)], simd[std::size_t(i)])
+          << "path " << int(path) << " image " << src.width << "x" << src.height << "x" << channels
+          << " point " << i / channels << " at " << x[std::size_t(i / channels)] << ", "
+          << y[std::size_t(i / channels)];
+    }
+  }
+}
+
 /// Every sampler path this CPU runs gives the portable path's bytes, for coordinates inside,
 /// across the border (blending with the border value), far outside, NaN, infinite and the
-/// invalid marker, on an image with padded rows.
+/// invalid marker, alone and mixed within one SIMD step, on an image with padded rows.
 TEST(Sampler, SimdPathsEqualPortable) {
-  using fishproj::detail::SamplerPath;
   std::mt19937 rng(11);
   std::uniform_int_distribution<int> byte(0, 255);
   for (int channels : {3, 4}) {
@@ -222,9 +248,12 @@ TEST(Sampler, SimdPathsEqualPortable) {
     std::vector<float> x(n), y(n);
     std::uniform_real_distribution<float> inside_x(0, float(w - 1)), inside_y(0, float(h - 1));
     std::uniform_real_distribution<float> around(-3.f, 3.f), any(-1e9f, 1e9f);
+    std::uniform_int_distribution<int> mixed_kind(0, 11);
     for (int i = 0; i < n; ++i) {
-      // Runs of 16 points of one kind, so that all-inside runs take the SIMD fast path.
-      const int kind = (i / 16) % 16;
+      // Runs of 16 points of one kind, so that all-inside runs take the SIMD fast path; in
+      // runs of kind 12 every point takes one of the other kinds at random.
+      int kind = (i / 16) % 16;
+      if (kind == 12) kind = mixed_kind(rng);
       x[i] = inside_x(rng);
       y[i] = inside_y(rng);
       if (kind == 1) x[i] = around(rng);                 // left border
@@ -241,22 +270,30 @@ TEST(Sampler, SimdPathsEqualPortable) {
       if (kind == 10) x[i] = -1.f - std::abs(around(rng));
       if (kind == 11) y[i] = float(h) - 0.1f + std::abs(around(rng));
     }
-    const std::uint8_t border[4] = {7, 77, 177, 250};
-    std::vector<std::uint8_t> portable(std::size_t(n * channels)), simd(portable.size());
-    fishproj::detail::sample_row(src, x.data(), y.data(), n, border, portable.data(),
-                                 SamplerPath::kPortable);
-    const SamplerPath best = fishproj::detail::sampler_path<std::uint8_t>(channels, true);
-    std::vector<SamplerPath> paths;  // what this CPU runs (an AVX-512 CPU also runs AVX2)
-    if (best == SamplerPath::kAvx2 || best == SamplerPath::kAvx512)
-      paths.push_back(SamplerPath::kAvx2);
-    if (best == SamplerPath::kAvx512) paths.push_back(SamplerPath::kAvx512);
-    for (SamplerPath path : paths) {
-      std::fill(simd.begin(), simd.end(), std::uint8_t(0));
-      fishproj::detail::sample_row(src, x.data(), y.data(), n, border, simd.data(), path);
-      for (int i = 0; i < n * channels; ++i) {
-        ASSERT_EQ(portable[std::size_t(i)], simd[std::size_t(i)])
-            << "path " << int(path) << " channels " << channels << " point " << i / channels
-            << " at " << x[std::size_t(i / channels)] << ", " << y[std::size_t(i / channels)];
+    expect_simd_paths_equal_portable(src, x, y);
+  }
+}
+
+/// Images too small for the SIMD loads (a row shorter than 8 bytes, a single row) go through
+/// the portable path: same bytes, and no read beyond the pixels (tightly allocated, so that the
+/// sanitizer run sees any).
+TEST(Sampler, TinyImagesEqualPortable) {
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> byte(0, 255);
+  for (int channels : {3, 4}) {
+    for (int w = 1; w <= 4; ++w) {
+      for (int h = 1; h <= 3; ++h) {
+        std::vector<std::uint8_t> pixels(std::size_t(w * h * channels));
+        for (auto& b : pixels) b = std::uint8_t(byte(rng));
+        const ImageView<const std::uint8_t> src(pixels.data(), w, h, channels);
+        std::uniform_real_distribution<float> cx(-1.5f, float(w) + 0.5f),
+            cy(-1.5f, float(h) + 0.5f);
+        std::vector<float> x(67), y(67);
+        for (std::size_t i = 0; i < x.size(); ++i) {
+          x[i] = cx(rng);
+          y[i] = cy(rng);
+        }
+        expect_simd_paths_equal_portable(src, x, y);
       }
     }
   }

@@ -80,6 +80,8 @@ class GridMapper {
   bool build(int step, double max_error_px);
   void cross_derivatives();
   bool check_tiles(double max_error_px);
+  /// Fills poly_ from the nodes.
+  void power_basis();
   /// The patch of tile (i, j) at local coordinates s, t in [0, 1] (beyond: extrapolation).
   Eigen::Matrix<T, 2, 1> patch(int i, int j, T s, T t) const;
   std::size_t node(int i, int j) const { return std::size_t(j) * nodes_u_.size() + i; }
@@ -92,9 +94,15 @@ class GridMapper {
   bool exact_;
   std::vector<int> nodes_u_, nodes_v_;
   std::vector<Node> nodes_;
-  /// row()'s scratch, sized once (a mapper serves one thread): per node column, the value and
-  /// d/du of x and y along the current row.
-  mutable std::vector<T> column_;
+  /// The patches re-expanded as bicubics in local pixel offsets (k = u - u_i, t = v - v_j), in
+  /// float: coefficient q = (c * 4 + m) * 4 + n of k^m t^n for coordinate c, of tile i in tile
+  /// row j, at poly_[(j * 32 + q) * tiles_u_ + i]. Filled for the interpolated tiles.
+  std::vector<float> poly_;
+  std::size_t tiles_u_ = 0;
+  /// row()'s scratch, sized once (a mapper serves one thread): the polynomial in k of each tile
+  /// along the current row, coefficient (c * 4 + m) of tile i at row_poly_[(c * 4 + m) * tiles_u_
+  /// + i].
+  mutable std::vector<float> row_poly_;
   std::vector<std::uint8_t> node_valid_;
   std::vector<std::uint8_t> tile_smooth_;  ///< per tile: 1 = interpolate, 0 = map exactly
 };
@@ -111,6 +119,14 @@ struct Hermite {
     g1 = t3 - t2;
   }
 };
+
+/// Power-basis coefficients c0 + c1 x + c2 x^2 + c3 x^3 of the cubic with values f0, f1 and
+/// derivatives d0, d1 at x = 0 and x = h (linear in f0, f1, d0, d1).
+template <class T>
+std::array<T, 4> hermite_power(T f0, T f1, T d0, T d1, T h) {
+  const T r = T(1) / h, slope = (f1 - f0) * r;
+  return {f0, d0, (T(3) * slope - T(2) * d0 - d1) * r, (d0 + d1 - T(2) * slope) * r * r};
+}
 
 // ---------------------------------------------------------------------------------------------
 
@@ -136,6 +152,7 @@ GridMapper<Out, In>::GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_
   constexpr int kMinStep = 8;
   int step = std::max(options.tile, 2);
   while (!build(step, options.max_error_px) && step > kMinStep) step = std::max(step / 2, kMinStep);
+  power_basis();
 }
 
 template <class Out, class In>
@@ -167,9 +184,41 @@ bool GridMapper<Out, In>::build(int step, double max_error_px) {
     nd.fv[1] = jacobian[4 * k + 3];
   }
   cross_derivatives();
-  const bool all_pass = check_tiles(max_error_px);
-  column_.resize(4 * nu);
-  return all_pass;
+  return check_tiles(max_error_px);
+}
+
+template <class Out, class In>
+void GridMapper<Out, In>::power_basis() {
+  const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
+  tiles_u_ = std::size_t(nu - 1);
+  poly_.assign(std::size_t(nv - 1) * 32 * tiles_u_, 0.f);
+  row_poly_.assign(8 * tiles_u_, 0.f);
+  for (int j = 0; j + 1 < nv; ++j) {
+    for (int i = 0; i + 1 < nu; ++i) {
+      if (!tile_smooth_[tile(i, j)]) continue;
+      const T hu = T(nodes_u_[i + 1] - nodes_u_[i]), hv = T(nodes_v_[j + 1] - nodes_v_[j]);
+      const Node& n00 = nodes_[node(i, j)];
+      const Node& n10 = nodes_[node(i + 1, j)];
+      const Node& n01 = nodes_[node(i, j + 1)];
+      const Node& n11 = nodes_[node(i + 1, j + 1)];
+      for (int c = 0; c < 2; ++c) {
+        // Along t on the left and right edges: the value F and d/du D (cubics in t); along k
+        // the cubic through F_l, F_r with slopes D_l, D_r, whose coefficients are linear in them.
+        const auto fl = hermite_power(n00.f[c], n01.f[c], n00.fv[c], n01.fv[c], hv);
+        const auto fr = hermite_power(n10.f[c], n11.f[c], n10.fv[c], n11.fv[c], hv);
+        const auto dl = hermite_power(n00.fu[c], n01.fu[c], n00.fuv[c], n01.fuv[c], hv);
+        const auto dr = hermite_power(n10.fu[c], n11.fu[c], n10.fuv[c], n11.fuv[c], hv);
+        for (int n = 0; n < 4; ++n) {
+          const auto b = hermite_power(fl[std::size_t(n)], fr[std::size_t(n)], dl[std::size_t(n)],
+                                       dr[std::size_t(n)], hu);
+          for (int m = 0; m < 4; ++m) {
+            const std::size_t q = std::size_t((c * 4 + m) * 4 + n);
+            poly_[(std::size_t(j) * 32 + q) * tiles_u_ + std::size_t(i)] = float(b[std::size_t(m)]);
+          }
+        }
+      }
+    }
+  }
 }
 
 template <class Out, class In>
@@ -272,7 +321,8 @@ void GridMapper<Out, In>::exact_span(int u0, int u1, T v, T du, float* x, float*
 }
 
 template <class Out, class In>
-void GridMapper<Out, In>::row(int v, float* x, float* y, std::uint8_t* valid, T du, T dv) const {
+void GridMapper<Out, In>::row(int v, float* __restrict x, float* __restrict y, std::uint8_t* valid,
+                              T du, T dv) const {
   const T vv = T(v) + dv;
   if (exact_) {
     exact_span(0, width_, vv, du, x, y, valid);
@@ -284,19 +334,17 @@ void GridMapper<Out, In>::row(int v, float* x, float* y, std::uint8_t* valid, T 
               nodes_v_.begin()) -
           1;
   j = std::clamp(j, 0, nv - 2);
-  const T hv = T(nodes_v_[j + 1] - nodes_v_[j]);
-  const Hermite<T> bt((vv - T(nodes_v_[j])) / hv);
-  // Per node column, for x and y: the value F and d/du D along this row (Hermite in v).
-  T* const col = column_.data();
-  for (int i = 0; i < nu; ++i) {
-    const Node& n0 = nodes_[node(i, j)];
-    const Node& n1 = nodes_[node(i, j + 1)];
-    for (int c = 0; c < 2; ++c) {
-      col[4 * i + c] =
-          bt.h0 * n0.f[c] + bt.h1 * n1.f[c] + hv * (bt.g0 * n0.fv[c] + bt.g1 * n1.fv[c]);
-      col[4 * i + 2 + c] =
-          bt.h0 * n0.fu[c] + bt.h1 * n1.fu[c] + hv * (bt.g0 * n0.fuv[c] + bt.g1 * n1.fuv[c]);
-    }
+  // Each tile's cubic in k along this row: its coefficients are cubics in t (Horner, every
+  // tile at once).
+  const std::size_t tiles = tiles_u_;
+  const float t = float(vv - T(nodes_v_[j]));
+  const float* P = poly_.data() + std::size_t(j) * 32 * tiles;
+  float* b = row_poly_.data();
+  for (std::size_t q = 0; q < 8; ++q) {
+    const float* p0 = P + 4 * q * tiles;
+    const float *p1 = p0 + tiles, *p2 = p1 + tiles, *p3 = p2 + tiles;
+    float* bq = b + q * tiles;
+    for (std::size_t i = 0; i < tiles; ++i) bq[i] = p0[i] + t * (p1[i] + t * (p2[i] + t * p3[i]));
   }
   for (int i = 0; i + 1 < nu; ++i) {
     // Columns of tile i; the first and last tiles also take the pixels beyond their nodes.
@@ -307,25 +355,15 @@ void GridMapper<Out, In>::row(int v, float* x, float* y, std::uint8_t* valid, T 
       exact_span(u0, u1, vv, du, x, y, valid);
       continue;
     }
-    // Along u the patch is the cubic p(s) = F_l + d_l s + (3 (F_r - F_l) - 2 d_l - d_r) s^2 +
-    // (2 (F_l - F_r) + d_l + d_r) s^3, d = h D, s = (u + du - u_i) / h; re-expanded in
-    // k = u - u0 as b0 + b1 k + b2 k^2 + b3 k^3 and evaluated in float by Horner.
-    const T h = T(nodes_u_[i + 1] - nodes_u_[i]), r = T(1) / h;
-    const T s0 = (T(u0) + du - T(nodes_u_[i])) * r;
-    float coeff[2][4];
-    for (int c = 0; c < 2; ++c) {
-      const T fl = col[4 * i + c], fr = col[4 * (i + 1) + c];
-      const T dl = h * col[4 * i + 2 + c], dr = h * col[4 * (i + 1) + 2 + c];
-      const T a2 = T(3) * (fr - fl) - T(2) * dl - dr, a3 = T(2) * (fl - fr) + dl + dr;
-      coeff[c][0] = float(fl + s0 * (dl + s0 * (a2 + s0 * a3)));
-      coeff[c][1] = float((dl + s0 * (T(2) * a2 + T(3) * s0 * a3)) * r);
-      coeff[c][2] = float((a2 + T(3) * s0 * a3) * r * r);
-      coeff[c][3] = float(a3 * r * r * r);
-    }
+    const std::size_t at = std::size_t(i);
+    const float x0 = b[at], x1 = b[tiles + at], x2 = b[2 * tiles + at], x3 = b[3 * tiles + at];
+    const float y0 = b[4 * tiles + at], y1 = b[5 * tiles + at], y2 = b[6 * tiles + at],
+                y3 = b[7 * tiles + at];
+    const float shift = float(du) - float(nodes_u_[i]);  // k = u + du - u_i
     for (int u = u0; u < u1; ++u) {
-      const float k = float(u - u0);
-      x[u] = coeff[0][0] + k * (coeff[0][1] + k * (coeff[0][2] + k * coeff[0][3]));
-      y[u] = coeff[1][0] + k * (coeff[1][1] + k * (coeff[1][2] + k * coeff[1][3]));
+      const float k = float(u) + shift;
+      x[u] = x0 + k * (x1 + k * (x2 + k * x3));
+      y[u] = y0 + k * (y1 + k * (y2 + k * y3));
     }
     if (valid != nullptr) std::fill(valid + u0, valid + u1, std::uint8_t(1));
   }

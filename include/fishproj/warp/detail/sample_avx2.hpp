@@ -6,8 +6,8 @@
 ///
 /// Compiled with a function-level target attribute and chosen at run time
 /// (__builtin_cpu_supports), so it needs no compiler flag and never runs on a CPU without
-/// AVX2. Steps in which a pixel's 2x2 neighbourhood is not entirely inside the image go through
-/// the portable path.
+/// AVX2. Pixels whose 2x2 neighbourhood is not entirely inside the image go through the portable
+/// path.
 #pragma once
 
 #include <cstddef>
@@ -35,12 +35,14 @@ inline bool cpu_has_avx2() {
 #define FISHPROJ_AVX2 __attribute__((target("avx2")))
 
 /// The tap pairs (8 bytes from each offset) of pixels [0 1 | 2 3] (a) and [4 5 | 6 7] (b)
-/// of one image row, interleaved per channel by `shuffle`.
-FISHPROJ_AVX2 inline void avx2_row_taps(const std::uint8_t* row, __m256i offset, __m256i shuffle,
-                                        __m256i& a, __m256i& b) {
+/// of one image row, interleaved per channel by `shuffle`; lanes outside the 64-bit masks
+/// load_a, load_b are not read (zero).
+FISHPROJ_AVX2 inline void avx2_row_taps(const std::uint8_t* row, __m256i offset, __m256i load_a,
+                                        __m256i load_b, __m256i shuffle, __m256i& a, __m256i& b) {
   const auto* base = reinterpret_cast<const long long*>(row);
-  a = _mm256_i32gather_epi64(base, _mm256_castsi256_si128(offset), 1);
-  b = _mm256_i32gather_epi64(base, _mm256_extracti128_si256(offset, 1), 1);
+  const __m256i zero = _mm256_setzero_si256();
+  a = _mm256_mask_i32gather_epi64(zero, base, _mm256_castsi256_si128(offset), load_a, 1);
+  b = _mm256_mask_i32gather_epi64(zero, base, _mm256_extracti128_si256(offset, 1), load_b, 1);
   a = _mm256_shuffle_epi8(a, shuffle);
   b = _mm256_shuffle_epi8(b, shuffle);
 }
@@ -86,7 +88,10 @@ FISHPROJ_AVX2 void sample_span_u8_avx2(const ImageView<const std::uint8_t>& src,
   const __m256i mask31 = _mm256_set1_epi32(31);
   const __m256i k32i = _mm256_set1_epi32(32);
   const __m256i stride_v = _mm256_set1_epi32(int(stride));
-  const bool offsets_fit = stride * std::ptrdiff_t(src.height) < (std::ptrdiff_t(1) << 31);
+  // 32-bit offsets, and an image in which the 8-byte loads of a 2x2 neighbourhood fit (smaller
+  // ones, where max_x0 or max_y0 would be negative, go through the portable path).
+  const bool simd_fits = stride * std::ptrdiff_t(src.height) < (std::ptrdiff_t(1) << 31) &&
+                         src.width >= (C == 3 ? 3 : 2) && src.height >= 2;
   // Within each 8-byte tap pair (p0..p(C-1), p'0..p'(C-1)): interleave p and p' per channel.
   const __m256i pair_shuffle =
       C == 3 ? _mm256_setr_epi8(0, 3, 1, 4, 2, 5, -1, -1, 8, 11, 9, 12, 10, 13, -1, -1, 0, 3, 1, 4,
@@ -97,26 +102,34 @@ FISHPROJ_AVX2 void sample_span_u8_avx2(const ImageView<const std::uint8_t>& src,
                                             0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
 
   // Eight border pixels, for groups that lie wholly outside the image.
-  alignas(32) std::uint8_t border_bytes[32];
-  for (int k = 0; k < 32; ++k) border_bytes[k] = border[k % C];
-  const __m256i border_pixels = _mm256_load_si256(reinterpret_cast<const __m256i*>(border_bytes));
+  std::uint32_t border_word = 0;
+  for (int c = 0; c < C; ++c) border_word |= std::uint32_t(border[c]) << (8 * c);
+  // Byte k of eight pixels is channel k % C.
+  const __m256i border_pixels = _mm256_shuffle_epi8(
+      _mm256_set1_epi32(int(border_word)),
+      C == 3 ? _mm256_setr_epi8(0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0, 1,
+                                2, 0, 1, 2, 0, 1, 2, 0, 1)
+             : _mm256_setr_epi8(0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2, 3, 0, 1, 2,
+                                3, 0, 1, 2, 3, 0, 1, 2, 3));
   const __m256i minus_one = _mm256_set1_epi32(-1);
   const __m256i last_x = _mm256_set1_epi32(src.width - 1),
                 last_y = _mm256_set1_epi32(src.height - 1);
 
   int i = 0;
-  for (; offsets_fit && i + 8 <= n; i += 8) {
+  for (; simd_fits && i + 8 <= n; i += 8) {
     // No clamp needed: an out-of-range or NaN product converts to INT_MIN, which fails the
-    // inside test, and the portable path clamps.
+    // inside test (and its lane is then not loaded).
     const __m256i X = _mm256_cvtps_epi32(_mm256_mul_ps(_mm256_loadu_ps(xs + i), k32));
     const __m256i Y = _mm256_cvtps_epi32(_mm256_mul_ps(_mm256_loadu_ps(ys + i), k32));
     const __m256i x0 = _mm256_srai_epi32(X, 5), y0 = _mm256_srai_epi32(Y, 5);
-    // (unsigned) x0 <= max_x0 and the same for y0: all eight 2x2 neighbourhoods inside.
+    // (unsigned) x0 <= max_x0 and the same for y0: the lanes whose 2x2 neighbourhood (and
+    // 8-byte loads) lie inside the image.
     const __m256i inside = _mm256_and_si256(_mm256_cmpeq_epi32(_mm256_min_epu32(x0, max_x0), x0),
                                             _mm256_cmpeq_epi32(_mm256_min_epu32(y0, max_y0), y0));
-    if (_mm256_movemask_epi8(inside) != -1) {
-      // No tap of a pixel inside the image (the portable path's border case, NaN included):
-      // x0 < -1, x0 > width - 1, y0 < -1 or y0 > height - 1.
+    const int inside_bits = _mm256_movemask_ps(_mm256_castsi256_ps(inside));
+    if (inside_bits == 0) {
+      // No lane inside: border pixels where no tap is inside the image (the portable path's
+      // border case, NaN included: x0 < -1, x0 > width - 1, y0 < -1 or y0 > height - 1).
       const __m256i outside = _mm256_or_si256(
           _mm256_or_si256(_mm256_cmpgt_epi32(minus_one, x0), _mm256_cmpgt_epi32(x0, last_x)),
           _mm256_or_si256(_mm256_cmpgt_epi32(minus_one, y0), _mm256_cmpgt_epi32(y0, last_y)));
@@ -131,9 +144,12 @@ FISHPROJ_AVX2 void sample_span_u8_avx2(const ImageView<const std::uint8_t>& src,
     const __m256i x0_bytes =
         C == 4 ? _mm256_slli_epi32(x0, 2) : _mm256_add_epi32(x0, _mm256_slli_epi32(x0, 1));
     const __m256i off = _mm256_add_epi32(_mm256_mullo_epi32(y0, stride_v), x0_bytes);
-    __m256i top_a, top_b, bottom_a, bottom_b;  // pixel order [0 1 | 2 3] and [4 5 | 6 7]
-    avx2_row_taps(base, off, pair_shuffle, top_a, top_b);
-    avx2_row_taps(base + stride, off, pair_shuffle, bottom_a, bottom_b);
+    // Pixel order [0 1 | 2 3] and [4 5 | 6 7]; only inside lanes load.
+    const __m256i load_a = _mm256_cvtepi32_epi64(_mm256_castsi256_si128(inside));
+    const __m256i load_b = _mm256_cvtepi32_epi64(_mm256_extracti128_si256(inside, 1));
+    __m256i top_a, top_b, bottom_a, bottom_b;
+    avx2_row_taps(base, off, load_a, load_b, pair_shuffle, top_a, top_b);
+    avx2_row_taps(base + stride, off, load_a, load_b, pair_shuffle, bottom_a, bottom_b);
 
     // Horizontal weights as byte pairs (32 - ax, ax), one 64-bit group per pixel.
     __m256i wh = _mm256_or_si256(_mm256_slli_epi32(ax, 8), _mm256_sub_epi32(k32i, ax));
@@ -158,6 +174,11 @@ FISHPROJ_AVX2 void sample_span_u8_avx2(const ImageView<const std::uint8_t>& src,
       packed = _mm256_permutevar8x32_epi32(packed, _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 7, 7));
     }
     avx2_store_pixels<C>(out + std::ptrdiff_t(i) * C, packed);
+    // The other lanes (border or image edge): the portable path.
+    for (unsigned rest = 0xFFu & ~unsigned(inside_bits); rest != 0; rest &= rest - 1) {
+      const int at = i + __builtin_ctz(rest);
+      sample_span<C>(src, xs, ys, at, at + 1, border, out);
+    }
   }
   sample_span<C>(src, xs, ys, i, n, border, out);
 }

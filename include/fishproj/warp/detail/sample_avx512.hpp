@@ -5,6 +5,7 @@
 /// portable bilinear_u8()). Chosen at run time like the AVX2 path.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 
@@ -27,6 +28,7 @@ namespace fishproj::detail {
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 
 /// True when this CPU runs the AVX-512 sampler.
@@ -36,12 +38,67 @@ inline bool cpu_has_avx512_sampler() {
   return has;
 }
 
-/// 32-bit lane indices as a constant vector.
-FISHPROJ_AVX512 inline __m512i avx512_lanes(int a, int b, int step) {
-  // Lane k gets a + (k / b) * step: groups of b equal indices.
-  alignas(64) std::int32_t idx[16];
-  for (int k = 0; k < 16; ++k) idx[k] = a + (k / b) * step;
-  return _mm512_load_si512(idx);
+/// A 64-byte table of elements V: element k is f(k).
+template <class V, class F>
+constexpr std::array<V, 64 / sizeof(V)> avx512_table(F f) {
+  std::array<V, 64 / sizeof(V)> t{};
+  for (std::size_t k = 0; k < t.size(); ++k) t[k] = V(f(int(k)));
+  return t;
+}
+
+/// 32-bit lane indices: lane k gets a + (k / b) * step (groups of b equal indices).
+constexpr std::array<std::int32_t, 16> avx512_lanes(int a, int b, int step) {
+  return avx512_table<std::int32_t>([=](int k) { return a + (k / b) * step; });
+}
+
+/// The AVX-512 sampler's constant tables for C channels, built at compile time.
+template <int C>
+struct Avx512Tables {
+  // Weights, a = 0 .. 31: horizontal byte pairs (32 - a, a) twice, vertical 16-bit pairs
+  // (32 - a, a).
+  static constexpr auto weights_h_lo = avx512_table<std::int32_t>(
+      [](int a) { return std::int32_t(std::uint32_t((a << 8) | (32 - a)) * 0x10001u); });
+  static constexpr auto weights_h_hi = avx512_table<std::int32_t>(
+      [](int a) { return std::int32_t(std::uint32_t(((a + 16) << 8) | (16 - a)) * 0x10001u); });
+  static constexpr auto weights_v_lo = avx512_table<std::int32_t>(
+      [](int a) { return std::int32_t((std::uint32_t(a) << 16) | std::uint32_t(32 - a)); });
+  static constexpr auto weights_v_hi = avx512_table<std::int32_t>(
+      [](int a) { return std::int32_t((std::uint32_t(a + 16) << 16) | std::uint32_t(16 - a)); });
+  /// Within each 8-byte tap pair, the two taps interleaved per channel (padding zeroed).
+  static constexpr auto pair_shuffle = avx512_table<std::int8_t>([](int k) {
+    const int in_pair = k % 8, c = in_pair / 2, tap = in_pair % 2;
+    return c < C ? (k / 8) % 2 * 8 + tap * C + c : -1;
+  });
+  /// After the byte pack, 32-bit group g holds pixel (g / 4) * 2 + g % 2 + (g % 4 >= 2 ? 8 : 0)
+  /// (packus interleaves its operands per 128-bit lane): pixel p's C bytes in order.
+  static constexpr auto out_permute = avx512_table<std::int8_t>([](int k) {
+    const int p = k / C, c = k % C;
+    const int g = (p % 8) / 2 * 4 + p % 2 + (p >= 8 ? 2 : 0);
+    return p < 16 ? g * 4 + c : 0;
+  });
+  /// Output byte k of a 16-pixel store belongs to pixel k / C (a lane mask widened to bytes).
+  static constexpr auto lane_to_bytes =
+      avx512_table<std::int8_t>([](int k) { return k < 16 * C ? (k / C) * 4 : 0; });
+  /// Byte k of sixteen pixels is channel k % C.
+  static constexpr auto channel_of_byte = avx512_table<std::int8_t>([](int k) { return k % C; });
+  static constexpr auto dup_a = avx512_lanes(0, 2, 1), dup_b = avx512_lanes(8, 2, 1);
+  static constexpr auto wv_a0 = avx512_lanes(0, 4, 2), wv_a1 = avx512_lanes(1, 4, 2);
+  static constexpr auto wv_b0 = avx512_lanes(8, 4, 2), wv_b1 = avx512_lanes(9, 4, 2);
+};
+
+/// A constant table as a vector.
+template <class V, std::size_t N>
+FISHPROJ_AVX512 inline __m512i avx512_load(const std::array<V, N>& table) {
+  static_assert(sizeof(V) * N == 64, "a table fills one vector");
+  return _mm512_loadu_si512(table.data());
+}
+
+/// The 8 bytes at row + offset for the lanes in `load` (zero elsewhere, not read), interleaved
+/// per channel by `shuffle`.
+FISHPROJ_AVX512 inline __m512i avx512_taps(const std::uint8_t* row, __m256i offset, __mmask8 load,
+                                           __m512i shuffle) {
+  return _mm512_shuffle_epi8(
+      _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), load, offset, row, 1), shuffle);
 }
 
 /// The rounded vertical blend of the pixels in the low (odd = false) or high 64 bits of each
@@ -68,76 +125,62 @@ FISHPROJ_AVX512 void sample_span_u8_avx512(const ImageView<const std::uint8_t>& 
   const __m512i max_y0 = _mm512_set1_epi32(src.height - 2);
   const __m512i mask31 = _mm512_set1_epi32(31);
   const __m512i stride_v = _mm512_set1_epi32(int(stride));
-  // Weights by table, a = 0 .. 31: horizontal byte pairs (32 - a, a) twice, vertical 16-bit
-  // pairs (32 - a, a).
-  alignas(64) std::int32_t table_h[32], table_v[32];
-  for (int a = 0; a < 32; ++a) {
-    table_h[a] = std::int32_t(std::uint32_t((a << 8) | (32 - a)) * 0x10001u);
-    table_v[a] = std::int32_t((std::uint32_t(a) << 16) | std::uint32_t(32 - a));
-  }
-  const __m512i th_lo = _mm512_load_si512(table_h), th_hi = _mm512_load_si512(table_h + 16);
-  const __m512i tv_lo = _mm512_load_si512(table_v), tv_hi = _mm512_load_si512(table_v + 16);
-  const bool offsets_fit = stride * std::ptrdiff_t(src.height) < (std::ptrdiff_t(1) << 31);
-  alignas(64) std::int8_t pair_bytes[64], out_bytes[64];
-  for (int k = 0; k < 64; ++k) {
-    // Within each 8-byte tap pair, interleave the two taps per channel (zero the padding).
-    const int in_pair = k % 8, c = in_pair / 2, tap = in_pair % 2;
-    pair_bytes[k] = std::int8_t(c < C ? (k / 8) % 2 * 8 + tap * C + c : -1);
-  }
-  // After the byte pack, 32-bit group g holds pixel (g / 4) * 2 + g % 2 + (g % 4 >= 2 ? 8 : 0)
-  // (packus interleaves its operands per 128-bit lane); gather pixel p's C bytes in order.
-  for (int k = 0; k < 64; ++k) {
-    const int p = k / C, c = k % C;
-    const int g = (p % 8) / 2 * 4 + p % 2 + (p >= 8 ? 2 : 0);
-    out_bytes[k] = std::int8_t(p < 16 ? g * 4 + c : 0);
-  }
-  const __m512i pair_shuffle = _mm512_load_si512(pair_bytes);
-  const __m512i out_permute = _mm512_load_si512(out_bytes);
-  const __m512i dup_a = avx512_lanes(0, 2, 1), dup_b = avx512_lanes(8, 2, 1);
-  const __m512i wv_a0 = avx512_lanes(0, 4, 2), wv_a1 = avx512_lanes(1, 4, 2);
-  const __m512i wv_b0 = avx512_lanes(8, 4, 2), wv_b1 = avx512_lanes(9, 4, 2);
+  using Tables = Avx512Tables<C>;
+  const __m512i th_lo = avx512_load(Tables::weights_h_lo),
+                th_hi = avx512_load(Tables::weights_h_hi);
+  const __m512i tv_lo = avx512_load(Tables::weights_v_lo),
+                tv_hi = avx512_load(Tables::weights_v_hi);
+  // 32-bit offsets, and an image in which the 8-byte loads of a 2x2 neighbourhood fit (smaller
+  // ones, where max_x0 or max_y0 would be negative, go through the portable path).
+  const bool simd_fits = stride * std::ptrdiff_t(src.height) < (std::ptrdiff_t(1) << 31) &&
+                         src.width >= (C == 3 ? 3 : 2) && src.height >= 2;
+  const __m512i pair_shuffle = avx512_load(Tables::pair_shuffle);
+  const __m512i out_permute = avx512_load(Tables::out_permute);
+  const __m512i lane_to_bytes = avx512_load(Tables::lane_to_bytes);
+  const __m512i dup_a = avx512_load(Tables::dup_a), dup_b = avx512_load(Tables::dup_b);
+  const __m512i wv_a0 = avx512_load(Tables::wv_a0), wv_a1 = avx512_load(Tables::wv_a1);
+  const __m512i wv_b0 = avx512_load(Tables::wv_b0), wv_b1 = avx512_load(Tables::wv_b1);
   const __mmask64 store_mask = C == 4 ? ~__mmask64(0) : (__mmask64(1) << 48) - 1;
-  // Sixteen border pixels, for groups that lie wholly outside the image.
-  alignas(64) std::uint8_t border_bytes[64];
-  for (int k = 0; k < 64; ++k) border_bytes[k] = border[k % C];
-  const __m512i border_pixels = _mm512_load_si512(border_bytes);
+  // Sixteen border pixels, for the lanes outside the image.
+  std::uint32_t border_word = 0;
+  for (int c = 0; c < C; ++c) border_word |= std::uint32_t(border[c]) << (8 * c);
+  const __m512i border_pixels = _mm512_permutexvar_epi8(avx512_load(Tables::channel_of_byte),
+                                                        _mm512_set1_epi32(int(border_word)));
   const __m512i minus_one = _mm512_set1_epi32(-1);
   const __m512i width_v = _mm512_set1_epi32(src.width), height_v = _mm512_set1_epi32(src.height);
 
   int i = 0;
-  for (; offsets_fit && i + 16 <= n; i += 16) {
+  for (; simd_fits && i + 16 <= n; i += 16) {
     // No clamp needed: an out-of-range or NaN product converts to INT_MIN, which fails the
-    // inside test, and the portable path clamps.
+    // inside test (and its lane is then not loaded).
     const __m512i X = _mm512_cvtps_epi32(_mm512_mul_ps(_mm512_loadu_ps(xs + i), k32));
     const __m512i Y = _mm512_cvtps_epi32(_mm512_mul_ps(_mm512_loadu_ps(ys + i), k32));
     const __m512i x0 = _mm512_srai_epi32(X, 5), y0 = _mm512_srai_epi32(Y, 5);
+    // Lanes whose 2x2 neighbourhood (and 8-byte loads) lie inside the image.
     const __mmask16 inside =
         _mm512_cmple_epu32_mask(x0, max_x0) & _mm512_cmple_epu32_mask(y0, max_y0);
+    __mmask16 outside = 0;
     if (inside != 0xFFFF) {
-      // No tap of a pixel inside the image (the portable path's border case, NaN included):
+      // No tap of the pixel inside the image (the portable path's border case, NaN included):
       // x0 < -1, x0 >= width, y0 < -1 or y0 >= height.
-      const __mmask16 outside =
-          _mm512_cmplt_epi32_mask(x0, minus_one) | _mm512_cmpge_epi32_mask(x0, width_v) |
-          _mm512_cmplt_epi32_mask(y0, minus_one) | _mm512_cmpge_epi32_mask(y0, height_v);
+      outside = _mm512_cmplt_epi32_mask(x0, minus_one) | _mm512_cmpge_epi32_mask(x0, width_v) |
+                _mm512_cmplt_epi32_mask(y0, minus_one) | _mm512_cmpge_epi32_mask(y0, height_v);
       if (outside == 0xFFFF) {
         _mm512_mask_storeu_epi8(out + std::ptrdiff_t(i) * C, store_mask, border_pixels);
-      } else {
-        sample_span<C>(src, xs, ys, i, i + 16, border, out);
+        continue;
       }
-      continue;
     }
     const __m512i ax = _mm512_and_si512(X, mask31), ay = _mm512_and_si512(Y, mask31);
     const __m512i x0_bytes =
         C == 4 ? _mm512_slli_epi32(x0, 2) : _mm512_add_epi32(x0, _mm512_slli_epi32(x0, 1));
     const __m512i off = _mm512_add_epi32(_mm512_mullo_epi32(y0, stride_v), x0_bytes);
     const __m256i off_a = _mm512_castsi512_si256(off), off_b = _mm512_extracti64x4_epi64(off, 1);
-    // Tap pairs, pixels 0..7 (a) and 8..15 (b), two per 128-bit lane.
-    const __m512i top_a = _mm512_shuffle_epi8(_mm512_i32gather_epi64(off_a, base, 1), pair_shuffle);
-    const __m512i top_b = _mm512_shuffle_epi8(_mm512_i32gather_epi64(off_b, base, 1), pair_shuffle);
-    const __m512i bottom_a =
-        _mm512_shuffle_epi8(_mm512_i32gather_epi64(off_a, base + stride, 1), pair_shuffle);
-    const __m512i bottom_b =
-        _mm512_shuffle_epi8(_mm512_i32gather_epi64(off_b, base + stride, 1), pair_shuffle);
+    // Tap pairs, pixels 0..7 (a) and 8..15 (b), two per 128-bit lane; only inside lanes load.
+    const __mmask8 in_a = __mmask8(inside), in_b = __mmask8(inside >> 8);
+    const __m512i top_a = avx512_taps(base, off_a, in_a, pair_shuffle);
+    const __m512i top_b = avx512_taps(base, off_b, in_b, pair_shuffle);
+    const __m512i bottom_a = avx512_taps(base + stride, off_a, in_a, pair_shuffle);
+    const __m512i bottom_b = avx512_taps(base + stride, off_b, in_b, pair_shuffle);
 
     const __m512i wh = _mm512_permutex2var_epi32(th_lo, ax, th_hi);
     const __m512i wh_a = _mm512_permutexvar_epi32(dup_a, wh);
@@ -154,8 +197,18 @@ FISHPROJ_AVX512 void sample_span_u8_avx512(const ImageView<const std::uint8_t>& 
     const __m512i qb1 = avx512_vertical(h0b, h1b, true, _mm512_permutexvar_epi32(wv_b1, wv));
     const __m512i packed =
         _mm512_packus_epi16(_mm512_packs_epi32(qa0, qa1), _mm512_packs_epi32(qb0, qb1));
-    _mm512_mask_storeu_epi8(out + std::ptrdiff_t(i) * C, store_mask,
-                            _mm512_permutexvar_epi8(out_permute, packed));
+    __m512i pixels = _mm512_permutexvar_epi8(out_permute, packed);
+    if (outside != 0) {
+      const __mmask64 border_bytes_mask = _mm512_movepi8_mask(
+          _mm512_permutexvar_epi8(lane_to_bytes, _mm512_maskz_mov_epi32(outside, minus_one)));
+      pixels = _mm512_mask_blend_epi8(border_bytes_mask, pixels, border_pixels);
+    }
+    _mm512_mask_storeu_epi8(out + std::ptrdiff_t(i) * C, store_mask, pixels);
+    // Lanes on the image edge (some taps inside, some outside): the portable path.
+    for (unsigned edge = 0xFFFFu & ~unsigned(inside | outside); edge != 0; edge &= edge - 1) {
+      const int at = i + __builtin_ctz(edge);
+      sample_span<C>(src, xs, ys, at, at + 1, border, out);
+    }
   }
   sample_span<C>(src, xs, ys, i, n, border, out);
 }
