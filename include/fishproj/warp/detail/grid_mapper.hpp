@@ -80,8 +80,8 @@ class GridMapper {
   bool build(int step, double max_error_px);
   void cross_derivatives();
   bool check_tiles(double max_error_px);
-  /// Fills poly_ from the nodes.
-  void power_basis();
+  /// Fills poly_ with the patches of tile row j (when it holds another).
+  void tile_row_poly(int j) const;
   /// The patch of tile (i, j) at local coordinates s, t in [0, 1] (beyond: extrapolation).
   Eigen::Matrix<T, 2, 1> patch(int i, int j, T s, T t) const;
   std::size_t node(int i, int j) const { return std::size_t(j) * nodes_u_.size() + i; }
@@ -94,15 +94,16 @@ class GridMapper {
   bool exact_;
   std::vector<int> nodes_u_, nodes_v_;
   std::vector<Node> nodes_;
-  /// The patches re-expanded as bicubics in local pixel offsets (k = u - u_i, t = v - v_j), in
-  /// float: coefficient q = (c * 4 + m) * 4 + n of k^m t^n for coordinate c, of tile i in tile
-  /// row j, at poly_[(j * 32 + q) * tiles_u_ + i]. Filled for the interpolated tiles.
-  std::vector<float> poly_;
+  /// row()'s scratch, sized once (a mapper serves one thread). poly_: the patches of tile row
+  /// poly_row_ re-expanded as bicubics in local pixel offsets (k = u - u_i, t = v - v_j), in
+  /// float: coefficient q = (c * 4 + m) * 4 + n of k^m t^n for coordinate c, of tile i at
+  /// poly_[q * tiles_u_ + i] (interpolated tiles only). row_poly_: each tile's cubic in k along
+  /// the current row, coefficient c * 4 + m at row_poly_[(c * 4 + m) * tiles_u_ + i]. column_:
+  /// per node column, the value and d/du of x and y as cubics in t.
   std::size_t tiles_u_ = 0;
-  /// row()'s scratch, sized once (a mapper serves one thread): the polynomial in k of each tile
-  /// along the current row, coefficient (c * 4 + m) of tile i at row_poly_[(c * 4 + m) * tiles_u_
-  /// + i].
-  mutable std::vector<float> row_poly_;
+  mutable int poly_row_ = -1;
+  mutable std::vector<float> poly_, row_poly_;
+  mutable std::vector<std::array<T, 4>> column_;
   std::vector<std::uint8_t> node_valid_;
   std::vector<std::uint8_t> tile_smooth_;  ///< per tile: 1 = interpolate, 0 = map exactly
 };
@@ -121,10 +122,10 @@ struct Hermite {
 };
 
 /// Power-basis coefficients c0 + c1 x + c2 x^2 + c3 x^3 of the cubic with values f0, f1 and
-/// derivatives d0, d1 at x = 0 and x = h (linear in f0, f1, d0, d1).
+/// derivatives d0, d1 at x = 0 and x = h, given r = 1 / h (linear in f0, f1, d0, d1).
 template <class T>
-std::array<T, 4> hermite_power(T f0, T f1, T d0, T d1, T h) {
-  const T r = T(1) / h, slope = (f1 - f0) * r;
+std::array<T, 4> hermite_power(T f0, T f1, T d0, T d1, T r) {
+  const T slope = (f1 - f0) * r;
   return {f0, d0, (T(3) * slope - T(2) * d0 - d1) * r, (d0 + d1 - T(2) * slope) * r * r};
 }
 
@@ -152,7 +153,10 @@ GridMapper<Out, In>::GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_
   constexpr int kMinStep = 8;
   int step = std::max(options.tile, 2);
   while (!build(step, options.max_error_px) && step > kMinStep) step = std::max(step / 2, kMinStep);
-  power_basis();
+  tiles_u_ = nodes_u_.size() - 1;
+  poly_.assign(32 * tiles_u_, 0.f);
+  row_poly_.assign(8 * tiles_u_, 0.f);
+  column_.resize(4 * nodes_u_.size());
 }
 
 template <class Out, class In>
@@ -188,33 +192,35 @@ bool GridMapper<Out, In>::build(int step, double max_error_px) {
 }
 
 template <class Out, class In>
-void GridMapper<Out, In>::power_basis() {
-  const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
-  tiles_u_ = std::size_t(nu - 1);
-  poly_.assign(std::size_t(nv - 1) * 32 * tiles_u_, 0.f);
-  row_poly_.assign(8 * tiles_u_, 0.f);
-  for (int j = 0; j + 1 < nv; ++j) {
-    for (int i = 0; i + 1 < nu; ++i) {
-      if (!tile_smooth_[tile(i, j)]) continue;
-      const T hu = T(nodes_u_[i + 1] - nodes_u_[i]), hv = T(nodes_v_[j + 1] - nodes_v_[j]);
-      const Node& n00 = nodes_[node(i, j)];
-      const Node& n10 = nodes_[node(i + 1, j)];
-      const Node& n01 = nodes_[node(i, j + 1)];
-      const Node& n11 = nodes_[node(i + 1, j + 1)];
-      for (int c = 0; c < 2; ++c) {
-        // Along t on the left and right edges: the value F and d/du D (cubics in t); along k
-        // the cubic through F_l, F_r with slopes D_l, D_r, whose coefficients are linear in them.
-        const auto fl = hermite_power(n00.f[c], n01.f[c], n00.fv[c], n01.fv[c], hv);
-        const auto fr = hermite_power(n10.f[c], n11.f[c], n10.fv[c], n11.fv[c], hv);
-        const auto dl = hermite_power(n00.fu[c], n01.fu[c], n00.fuv[c], n01.fuv[c], hv);
-        const auto dr = hermite_power(n10.fu[c], n11.fu[c], n10.fuv[c], n11.fuv[c], hv);
-        for (int n = 0; n < 4; ++n) {
-          const auto b = hermite_power(fl[std::size_t(n)], fr[std::size_t(n)], dl[std::size_t(n)],
-                                       dr[std::size_t(n)], hu);
-          for (int m = 0; m < 4; ++m) {
-            const std::size_t q = std::size_t((c * 4 + m) * 4 + n);
-            poly_[(std::size_t(j) * 32 + q) * tiles_u_ + std::size_t(i)] = float(b[std::size_t(m)]);
-          }
+void GridMapper<Out, In>::tile_row_poly(int j) const {
+  if (poly_row_ == j) return;
+  poly_row_ = j;
+  const int nu = int(nodes_u_.size());
+  const T rv = T(1) / T(nodes_v_[j + 1] - nodes_v_[j]);
+  // Per node column, along t: the value F and d/du D of x and y as cubics in t.
+  for (int i = 0; i < nu; ++i) {
+    const Node& n0 = nodes_[node(i, j)];
+    const Node& n1 = nodes_[node(i, j + 1)];
+    for (int c = 0; c < 2; ++c) {
+      column_[std::size_t(4 * i + c)] = hermite_power(n0.f[c], n1.f[c], n0.fv[c], n1.fv[c], rv);
+      column_[std::size_t(4 * i + 2 + c)] =
+          hermite_power(n0.fu[c], n1.fu[c], n0.fuv[c], n1.fuv[c], rv);
+    }
+  }
+  for (int i = 0; i + 1 < nu; ++i) {
+    if (!tile_smooth_[tile(i, j)]) continue;
+    // Along k, the cubic through F_l, F_r with slopes D_l, D_r, whose coefficients are linear
+    // in them: applied to each power of t.
+    const T ru = T(1) / T(nodes_u_[i + 1] - nodes_u_[i]);
+    for (int c = 0; c < 2; ++c) {
+      const auto& fl = column_[std::size_t(4 * i + c)];
+      const auto& fr = column_[std::size_t(4 * (i + 1) + c)];
+      const auto& dl = column_[std::size_t(4 * i + 2 + c)];
+      const auto& dr = column_[std::size_t(4 * (i + 1) + 2 + c)];
+      for (std::size_t n = 0; n < 4; ++n) {
+        const auto b = hermite_power(fl[n], fr[n], dl[n], dr[n], ru);
+        for (std::size_t m = 0; m < 4; ++m) {
+          poly_[((std::size_t(c) * 4 + m) * 4 + n) * tiles_u_ + std::size_t(i)] = float(b[m]);
         }
       }
     }
@@ -338,7 +344,8 @@ void GridMapper<Out, In>::row(int v, float* __restrict x, float* __restrict y, s
   // tile at once).
   const std::size_t tiles = tiles_u_;
   const float t = float(vv - T(nodes_v_[j]));
-  const float* P = poly_.data() + std::size_t(j) * 32 * tiles;
+  tile_row_poly(j);
+  const float* P = poly_.data();
   float* b = row_poly_.data();
   for (std::size_t q = 0; q < 8; ++q) {
     const float* p0 = P + 4 * q * tiles;
