@@ -110,20 +110,11 @@ void fused_rows(const Mapper& mapper, const ImageView<const E>& src, int level,
     k = supersample_for(double(mapper.scale_at_center()), options.max_supersample);
   }
   if (k == 1) {
-    // Row v + 1 is mapped (and its input neighbourhoods prefetched) before row v is sampled.
     const SamplerPath path = sampler_path<E>(src.channels, options.sample.simd);
-    std::vector<float> next_x(x.size()), next_y(y.size());
-    mapper.row(0, x.data(), y.data(), nullptr);
-    to_level(x, y);
     for (int v = 0; v < mapper.height(); ++v) {
-      if (v + 1 < mapper.height()) {
-        mapper.row(v + 1, next_x.data(), next_y.data(), nullptr);
-        to_level(next_x, next_y);
-        prefetch_row(src, next_x.data(), next_y.data(), width, 4);
-      }
+      mapper.row(v, x.data(), y.data(), nullptr);
+      to_level(x, y);
       sample_row(src, x.data(), y.data(), width, border.data(), dst.row(v), path);
-      std::swap(x, next_x);
-      std::swap(y, next_y);
     }
     return;
   }

@@ -143,25 +143,6 @@ void accumulate_span(const ImageView<const E>& src, const float* x, const float*
   }
 }
 
-/// Hints the cache about the 2x2 neighbourhoods of every `step`-th point of a row that will
-/// be sampled next (a zoomed-out crop touches new cache lines in every row). No effect on
-/// results.
-template <class E>
-void prefetch_row(const ImageView<const E>& src, const float* x, const float* y, int n, int step) {
-#if defined(__GNUC__) || defined(__clang__)
-  if (src.height < 2) return;
-  const float max_x = float(src.width - 1), max_y = float(src.height - 2);
-  for (int i = 0; i < n; i += step) {
-    const float cx = clamp_coordinate(x[i], 0.f, max_x), cy = clamp_coordinate(y[i], 0.f, max_y);
-    const E* p = src.row(int(cy)) + int(cx) * src.channels;
-    __builtin_prefetch(p);
-    __builtin_prefetch(reinterpret_cast<const char*>(p) + src.stride);
-  }
-#else
-  (void)src, (void)x, (void)y, (void)n, (void)step;
-#endif
-}
-
 /// Calls f(std::integral_constant<int, C>) for the image's channel count (1, 3 or 4).
 template <class F>
 decltype(auto) with_channels(int channels, F&& f) {
