@@ -98,11 +98,11 @@ void fused_rows(const Mapper& mapper, const ImageView<const E>& src, int level,
   std::vector<float> x(static_cast<std::size_t>(width)), y(static_cast<std::size_t>(width));
   // Level-l coordinates: (x + 0.5) / 2^l - 0.5; the invalid marker stays far outside.
   const float level_scale = 1.0f / float(1 << level), level_shift = 0.5f * level_scale - 0.5f;
-  const auto to_level = [&](std::vector<float>& xs, std::vector<float>& ys) {
+  const auto to_level = [&] {
     if (level == 0) return;
-    for (int u = 0; u < width; ++u) {
-      xs[std::size_t(u)] = xs[std::size_t(u)] * level_scale + level_shift;
-      ys[std::size_t(u)] = ys[std::size_t(u)] * level_scale + level_shift;
+    for (std::size_t u = 0; u < x.size(); ++u) {
+      x[u] = x[u] * level_scale + level_shift;
+      y[u] = y[u] * level_scale + level_shift;
     }
   };
   int k = 1;
@@ -113,7 +113,7 @@ void fused_rows(const Mapper& mapper, const ImageView<const E>& src, int level,
     const SamplerPath path = sampler_path<E>(src.channels, options.sample.simd);
     for (int v = 0; v < mapper.height(); ++v) {
       mapper.row(v, x.data(), y.data(), nullptr);
-      to_level(x, y);
+      to_level();
       sample_row(src, x.data(), y.data(), width, border.data(), dst.row(v), path);
     }
     return;
@@ -128,7 +128,7 @@ void fused_rows(const Mapper& mapper, const ImageView<const E>& src, int level,
           // Sub-sample centres of a k x k split of the pixel [u - 0.5, u + 0.5].
           const T du = (T(su) + T(0.5)) / T(k) - T(0.5), dv = (T(sv) + T(0.5)) / T(k) - T(0.5);
           mapper.row(v, x.data(), y.data(), nullptr, du, dv);
-          to_level(x, y);
+          to_level();
           accumulate_span<C>(src, x.data(), y.data(), width, border.data(), acc.data());
         }
       }

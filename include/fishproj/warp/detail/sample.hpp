@@ -143,6 +143,23 @@ void accumulate_span(const ImageView<const E>& src, const float* x, const float*
   }
 }
 
+/// The largest x0 whose 2x2 neighbourhood the SIMD samplers load with 8-byte loads from a row
+/// of C-channel pixels: taps (x0, x0 + 1) plus 8 - 2C bytes beyond, so with C = 3 the last
+/// column is left to the portable path and no load leaves the row.
+template <int C>
+int simd_max_x0(const ImageView<const std::uint8_t>& src) {
+  return src.width - (C == 3 ? 3 : 2);
+}
+
+/// True when the SIMD samplers can run on src: 32-bit byte offsets reach every row, and some
+/// 2x2 neighbourhood fits their loads (smaller images, where the bounds of simd_max_x0() or
+/// height - 2 would be negative, go through the portable path).
+template <int C>
+bool simd_sampler_fits(const ImageView<const std::uint8_t>& src) {
+  return src.stride * std::ptrdiff_t(src.height) < (std::ptrdiff_t(1) << 31) &&
+         simd_max_x0<C>(src) >= 0 && src.height >= 2;
+}
+
 /// Calls f(std::integral_constant<int, C>) for the image's channel count (1, 3 or 4).
 template <class F>
 decltype(auto) with_channels(int channels, F&& f) {

@@ -81,17 +81,12 @@ FISHPROJ_AVX2 void sample_span_u8_avx2(const ImageView<const std::uint8_t>& src,
   const std::uint8_t* base = src.data;
   const std::ptrdiff_t stride = src.stride;
   const __m256 k32 = _mm256_set1_ps(32.f);
-  // The 8-byte loads read taps (x0, x0 + 1) plus 8 - 2C bytes beyond: with C = 3 the last
-  // column is left to the portable path so that no load leaves the row.
-  const __m256i max_x0 = _mm256_set1_epi32(src.width - (C == 3 ? 3 : 2));
+  const __m256i max_x0 = _mm256_set1_epi32(simd_max_x0<C>(src));
   const __m256i max_y0 = _mm256_set1_epi32(src.height - 2);
   const __m256i mask31 = _mm256_set1_epi32(31);
   const __m256i k32i = _mm256_set1_epi32(32);
   const __m256i stride_v = _mm256_set1_epi32(int(stride));
-  // 32-bit offsets, and an image in which the 8-byte loads of a 2x2 neighbourhood fit (smaller
-  // ones, where max_x0 or max_y0 would be negative, go through the portable path).
-  const bool simd_fits = stride * std::ptrdiff_t(src.height) < (std::ptrdiff_t(1) << 31) &&
-                         src.width >= (C == 3 ? 3 : 2) && src.height >= 2;
+  const bool simd_fits = simd_sampler_fits<C>(src);
   // Within each 8-byte tap pair (p0..p(C-1), p'0..p'(C-1)): interleave p and p' per channel.
   const __m256i pair_shuffle =
       C == 3 ? _mm256_setr_epi8(0, 3, 1, 4, 2, 5, -1, -1, 8, 11, 9, 12, 10, 13, -1, -1, 0, 3, 1, 4,
@@ -128,17 +123,15 @@ FISHPROJ_AVX2 void sample_span_u8_avx2(const ImageView<const std::uint8_t>& src,
                                             _mm256_cmpeq_epi32(_mm256_min_epu32(y0, max_y0), y0));
     const int inside_bits = _mm256_movemask_ps(_mm256_castsi256_ps(inside));
     if (inside_bits == 0) {
-      // No lane inside: border pixels where no tap is inside the image (the portable path's
+      // No lane inside. All border pixels when no tap is inside the image (the portable path's
       // border case, NaN included: x0 < -1, x0 > width - 1, y0 < -1 or y0 > height - 1).
       const __m256i outside = _mm256_or_si256(
           _mm256_or_si256(_mm256_cmpgt_epi32(minus_one, x0), _mm256_cmpgt_epi32(x0, last_x)),
           _mm256_or_si256(_mm256_cmpgt_epi32(minus_one, y0), _mm256_cmpgt_epi32(y0, last_y)));
       if (_mm256_movemask_epi8(outside) == -1) {
         avx2_store_pixels<C>(out + std::ptrdiff_t(i) * C, border_pixels);
-      } else {
-        sample_span<C>(src, xs, ys, i, i + 8, border, out);
+        continue;
       }
-      continue;
     }
     const __m256i ax = _mm256_and_si256(X, mask31), ay = _mm256_and_si256(Y, mask31);
     const __m256i x0_bytes =

@@ -120,8 +120,7 @@ FISHPROJ_AVX512 void sample_span_u8_avx512(const ImageView<const std::uint8_t>& 
   const std::uint8_t* base = src.data;
   const std::ptrdiff_t stride = src.stride;
   const __m512 k32 = _mm512_set1_ps(32.f);
-  // As in the AVX2 path: the 8-byte loads must stay inside the row.
-  const __m512i max_x0 = _mm512_set1_epi32(src.width - (C == 3 ? 3 : 2));
+  const __m512i max_x0 = _mm512_set1_epi32(simd_max_x0<C>(src));
   const __m512i max_y0 = _mm512_set1_epi32(src.height - 2);
   const __m512i mask31 = _mm512_set1_epi32(31);
   const __m512i stride_v = _mm512_set1_epi32(int(stride));
@@ -130,10 +129,7 @@ FISHPROJ_AVX512 void sample_span_u8_avx512(const ImageView<const std::uint8_t>& 
                 th_hi = avx512_load(Tables::weights_h_hi);
   const __m512i tv_lo = avx512_load(Tables::weights_v_lo),
                 tv_hi = avx512_load(Tables::weights_v_hi);
-  // 32-bit offsets, and an image in which the 8-byte loads of a 2x2 neighbourhood fit (smaller
-  // ones, where max_x0 or max_y0 would be negative, go through the portable path).
-  const bool simd_fits = stride * std::ptrdiff_t(src.height) < (std::ptrdiff_t(1) << 31) &&
-                         src.width >= (C == 3 ? 3 : 2) && src.height >= 2;
+  const bool simd_fits = simd_sampler_fits<C>(src);
   const __m512i pair_shuffle = avx512_load(Tables::pair_shuffle);
   const __m512i out_permute = avx512_load(Tables::out_permute);
   const __m512i lane_to_bytes = avx512_load(Tables::lane_to_bytes);
