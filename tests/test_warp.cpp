@@ -205,6 +205,64 @@ TEST(FusedWarp, MapPlusRemapEqualsFused) {
   }
 }
 
+/// The fused warp evaluates rows of cubics inside the AVX-512 sampler where it can (grid steps
+/// of 16 or 32, rows without exactly mapped tiles) and maps the rest into row buffers: either
+/// way it equals make_warp_map() + remap() byte for byte, for crop widths with and without a
+/// partial last 16-pixel step, for grid steps that allow it and one that does not (8), and for
+/// boxes whose crops have invalid regions (beside the lens, where tiles are mapped exactly).
+TEST(FusedWarp, RowsOfCubicsEqualMappedRows) {
+  const auto lens = big_lens().camera();
+  const Eigen::Vector2i size(big_lens().width, big_lens().height);
+  const Image<std::uint8_t> src3 = fishproj::examples::render<std::uint8_t>(
+      fishproj::examples::Room(), lens, Eigen::Matrix3d::Identity(), size.x(), size.y(), 3);
+  const Image<std::uint8_t> src4 = fishproj::examples::render<std::uint8_t>(
+      fishproj::examples::Room(), lens, Eigen::Matrix3d::Identity(), size.x(), size.y(), 4);
+  const bool avx512 = fishproj::detail::sampler_path<std::uint8_t>(3, true) ==
+                      fishproj::detail::SamplerPath::kAvx512;
+  int cubic_rows = 0, mapped_rows = 0;
+  for (const Box& box : big_lens_boxes()) {
+    for (Projection p :
+         {Projection::kPinhole, Projection::kDoubleSphere, Projection::kEquidistantCylindrical}) {
+      for (const Eigen::Vector2i& crop_size :
+           {Eigen::Vector2i(256, 256), Eigen::Vector2i(200, 120), Eigen::Vector2i(37, 19)}) {
+        fishproj::CropOptions crop_options;
+        crop_options.width = crop_size.x();
+        crop_options.height = crop_size.y();
+        const auto crop = fishproj::make_crop_camera(lens, size, box, p, crop_options);
+        for (int tile : {32, 16, 8}) {
+          WarpOptions options;
+          options.map.tile = tile;
+          options.sample.border = {{10, 20, 30, 40}};
+          // How the fused warp takes the rows of this crop.
+          fishproj::detail::visit_models(crop.camera, lens, [&](const auto& out, const auto& in) {
+            const fishproj::detail::GridMapper mapper(out, crop.R_crop_cam.transpose(), in,
+                                                      crop.width, crop.height, options.map);
+            for (int v = 0; v < crop.height; ++v) {
+              (mapper.row_cubics(v).coefficients != nullptr ? cubic_rows : mapped_rows) += 1;
+            }
+          });
+          const auto map = fishproj::make_warp_map(crop, lens, size, options.map);
+          for (const Image<std::uint8_t>* src : {&src3, &src4}) {
+            const int channels = src->channels();
+            Image<std::uint8_t> a(crop.width, crop.height, channels),
+                b(crop.width, crop.height, channels);
+            fishproj::remap(src->view(), map, a.view(), options.sample);
+            fishproj::warp_crop(src->view(), crop, lens, b.view(), options);
+            const std::size_t bytes = std::size_t(crop.width) * std::size_t(crop.height * channels);
+            ASSERT_TRUE(std::equal(a.data(), a.data() + bytes, b.data()))
+                << short_name(p) << " " << crop.width << "x" << crop.height << " tile " << tile
+                << " channels " << channels;
+          }
+        }
+      }
+    }
+  }
+  // Both kinds of rows occur (the rows of cubics are taken only on AVX-512 CPUs).
+  EXPECT_GT(cubic_rows, 0);
+  EXPECT_GT(mapped_rows, 0);
+  if (!avx512) GTEST_LOG_(INFO) << "no AVX-512 on this CPU: the rows of cubics are not sampled";
+}
+
 /// Samples the points through every sampler path this CPU runs and expects the portable path's
 /// bytes.
 void expect_simd_paths_equal_portable(const ImageView<const std::uint8_t>& src,

@@ -112,6 +112,11 @@ void fused_rows(const Mapper& mapper, const ImageView<const E>& src, int level,
   if (k == 1) {
     const SamplerPath path = sampler_path<E>(src.channels, options.sample.simd);
     for (int v = 0; v < mapper.height(); ++v) {
+      // At level 0, rows of cubics are evaluated inside the sampler where it can.
+      if (level == 0 &&
+          sample_row_cubics(src, mapper.row_cubics(v), width, border.data(), dst.row(v), path)) {
+        continue;
+      }
       mapper.row(v, x.data(), y.data(), nullptr);
       to_level();
       sample_row(src, x.data(), y.data(), width, border.data(), dst.row(v), path);

@@ -12,6 +12,7 @@
 #include <variant>
 #include <vector>
 
+#include "fishproj/warp/detail/cubic_rows.hpp"
 #include "fishproj/warp/detail/map_exact.hpp"
 
 namespace fishproj {
@@ -64,6 +65,12 @@ class GridMapper {
   /// (width floats each); valid (width bytes, may be null) gets 1 where the mapping is valid.
   void row(int v, float* x, float* y, std::uint8_t* valid, T du = T(0), T dv = T(0)) const;
 
+  /// Row v (no sub-pixel offset) as one cubic per 16-column group, giving the coordinates of
+  /// row(v, ...) to the bit where eval_cubics() is the AVX-512 one; coefficients = null when
+  /// the row has tiles mapped exactly or the grid step is not a multiple of 16. Valid until the
+  /// next call of row() or row_cubics().
+  RowCubics row_cubics(int v) const;
+
   /// Input pixels per crop pixel at the crop centre: sqrt |det J| of the mapping's Jacobian;
   /// 0 when the mapping is invalid there.
   T scale_at_center() const;
@@ -82,6 +89,12 @@ class GridMapper {
   bool check_tiles(double max_error_px);
   /// Fills poly_ with the patches of tile row j (when it holds another).
   void tile_row_poly(int j) const;
+  /// The tile row holding crop row vv (the edge tiles extrapolate beyond the outer nodes).
+  int tile_row_of(T vv) const;
+  /// Fills row_poly_ with each tile's cubic in k along crop row vv of tile row j.
+  void row_coefficients(int j, T vv) const;
+  /// Fills group_tile_, group_shift_ and row_smooth_ (row_cubics()'s tables).
+  void group_tables();
   /// The patch of tile (i, j) at local coordinates s, t in [0, 1] (beyond: extrapolation).
   Eigen::Matrix<T, 2, 1> patch(int i, int j, T s, T t) const;
   std::size_t node(int i, int j) const { return std::size_t(j) * nodes_u_.size() + i; }
@@ -106,6 +119,12 @@ class GridMapper {
   mutable std::vector<std::array<T, 4>> column_;
   std::vector<std::uint8_t> node_valid_;
   std::vector<std::uint8_t> tile_smooth_;  ///< per tile: 1 = interpolate, 0 = map exactly
+  /// Per 16-column group: its tile and its shift k - u = -u_i (empty when groups straddle
+  /// tiles); per tile: its columns [begin, end) (the first and last tiles also take those
+  /// beyond their nodes); per tile row: 1 when all its tiles are interpolated.
+  std::vector<int> group_tile_, tile_begin_, tile_end_;
+  std::vector<float> group_shift_;
+  std::vector<std::uint8_t> row_smooth_;
 };
 
 /// Cubic Hermite basis on [0, 1]: value weights (h0, h1) and derivative weights (g0, g1).
@@ -157,6 +176,38 @@ GridMapper<Out, In>::GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_
   poly_.assign(32 * tiles_u_, 0.f);
   row_poly_.assign(8 * tiles_u_, 0.f);
   column_.resize(4 * nodes_u_.size());
+  group_tables();
+}
+
+template <class Out, class In>
+void GridMapper<Out, In>::group_tables() {
+  const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
+  row_smooth_.assign(std::size_t(nv - 1), 0);
+  for (int j = 0; j + 1 < nv; ++j) {
+    bool smooth = true;
+    for (int i = 0; i + 1 < nu; ++i) smooth = smooth && tile_smooth_[tile(i, j)];
+    row_smooth_[std::size_t(j)] = smooth ? 1 : 0;
+  }
+  tile_begin_.resize(tiles_u_);
+  tile_end_.resize(tiles_u_);
+  for (int i = 0; i + 1 < nu; ++i) {
+    tile_begin_[std::size_t(i)] = i == 0 ? 0 : nodes_u_[std::size_t(i)];
+    tile_end_[std::size_t(i)] = i + 2 == nu ? width_ : nodes_u_[std::size_t(i) + 1];
+  }
+  group_tile_.clear();
+  group_shift_.clear();
+  if (exact_) return;
+  std::size_t i = 0;
+  for (int u = 0; u < width_; u += 16) {
+    while (u >= tile_end_[i]) ++i;
+    if (std::min(u + 16, width_) > tile_end_[i]) {  // the group straddles two tiles
+      group_tile_.clear();
+      group_shift_.clear();
+      return;
+    }
+    group_tile_.push_back(int(i));
+    group_shift_.push_back(0.f - float(nodes_u_[i]));  // as row() with du = 0
+  }
 }
 
 template <class Out, class In>
@@ -279,30 +330,37 @@ Eigen::Matrix<typename GridMapper<Out, In>::T, 2, 1> GridMapper<Out, In>::patch(
 template <class Out, class In>
 bool GridMapper<Out, In>::check_tiles(double max_error_px) {
   const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
+  const std::size_t tiles = std::size_t(nu - 1) * std::size_t(nv - 1);
+  std::vector<int> ti, tj;
   std::vector<T> u, v;
-  std::vector<int> candidates;
+  ti.reserve(tiles);
+  tj.reserve(tiles);
+  u.reserve(tiles + 1);
+  v.reserve(tiles + 1);
   for (int j = 0; j + 1 < nv; ++j) {
     for (int i = 0; i + 1 < nu; ++i) {
       if (!node_valid_[node(i, j)] || !node_valid_[node(i + 1, j)] ||
           !node_valid_[node(i, j + 1)] || !node_valid_[node(i + 1, j + 1)]) {
         continue;
       }
-      candidates.push_back(int(tile(i, j)));
+      ti.push_back(i);
+      tj.push_back(j);
       u.push_back(T(nodes_u_[i] + nodes_u_[i + 1]) / T(2));
       v.push_back(T(nodes_v_[j] + nodes_v_[j + 1]) / T(2));
     }
   }
-  const int n = int(candidates.size());
-  std::vector<T> x(std::size_t(n) + 1), y(std::size_t(n) + 1);
-  std::vector<std::uint8_t> ok(std::size_t(n) + 1);
-  map_exact(out_, R_cam_crop_, in_, n, u.data(), v.data(), x.data(), y.data(), ok.data());
+  const std::size_t n = ti.size();
+  std::vector<T> x(n + 1), y(n + 1);
+  std::vector<std::uint8_t> ok(n + 1);
+  map_exact(out_, R_cam_crop_, in_, int(n), u.data(), v.data(), x.data(), y.data(), ok.data());
+  // Squared distances against the squared limit (NaN fails).
+  const T limit2 = T(max_error_px) * T(max_error_px);
   bool all_pass = true;
-  for (int k = 0; k < n; ++k) {
-    const int i = candidates[std::size_t(k)] % (nu - 1), j = candidates[std::size_t(k)] / (nu - 1);
-    const Eigen::Matrix<T, 2, 1> p = patch(i, j, T(0.5), T(0.5));
-    const T error = (p - Eigen::Matrix<T, 2, 1>(x[std::size_t(k)], y[std::size_t(k)])).norm();
-    const bool pass = ok[std::size_t(k)] && error <= T(max_error_px);
-    tile_smooth_[std::size_t(candidates[std::size_t(k)])] = pass ? 1 : 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Eigen::Matrix<T, 2, 1> p = patch(ti[k], tj[k], T(0.5), T(0.5));
+    const T dx = p.x() - x[k], dy = p.y() - y[k];
+    const bool pass = ok[k] && dx * dx + dy * dy <= limit2;
+    tile_smooth_[tile(ti[k], tj[k])] = pass ? 1 : 0;
     all_pass = all_pass && pass;
   }
   return all_pass;
@@ -334,12 +392,32 @@ void GridMapper<Out, In>::row(int v, float* __restrict x, float* __restrict y, s
     exact_span(0, width_, vv, du, x, y, valid);
     return;
   }
-  const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
-  // The tile row holding vv (the edge tiles extrapolate beyond the outer nodes).
-  int j = int(std::upper_bound(nodes_v_.begin(), nodes_v_.end(), int(std::floor(double(vv)))) -
-              nodes_v_.begin()) -
-          1;
-  j = std::clamp(j, 0, nv - 2);
+  const int j = tile_row_of(vv);
+  row_coefficients(j, vv);
+  // Every tile from its cubics, then the tiles mapped exactly over them.
+  eval_cubics(row_poly_.data(), tiles_u_, tile_begin_.data(), tile_end_.data(), nodes_u_.data(),
+              float(du), x, y);
+  if (valid != nullptr) std::fill(valid, valid + width_, std::uint8_t(1));
+  if (row_smooth_[std::size_t(j)]) return;
+  for (std::size_t i = 0; i < tiles_u_; ++i) {
+    if (!tile_smooth_[tile(int(i), j)] && tile_begin_[i] < tile_end_[i]) {
+      exact_span(tile_begin_[i], tile_end_[i], vv, du, x, y, valid);
+    }
+  }
+}
+
+template <class Out, class In>
+int GridMapper<Out, In>::tile_row_of(T vv) const {
+  const int nv = int(nodes_v_.size());
+  const int j =
+      int(std::upper_bound(nodes_v_.begin(), nodes_v_.end(), int(std::floor(double(vv)))) -
+          nodes_v_.begin()) -
+      1;
+  return std::clamp(j, 0, nv - 2);
+}
+
+template <class Out, class In>
+void GridMapper<Out, In>::row_coefficients(int j, T vv) const {
   // Each tile's cubic in k along this row: its coefficients are cubics in t (Horner, every
   // tile at once).
   const std::size_t tiles = tiles_u_;
@@ -353,27 +431,15 @@ void GridMapper<Out, In>::row(int v, float* __restrict x, float* __restrict y, s
     float* bq = b + q * tiles;
     for (std::size_t i = 0; i < tiles; ++i) bq[i] = p0[i] + t * (p1[i] + t * (p2[i] + t * p3[i]));
   }
-  for (int i = 0; i + 1 < nu; ++i) {
-    // Columns of tile i; the first and last tiles also take the pixels beyond their nodes.
-    const int u0 = i == 0 ? 0 : nodes_u_[i];
-    const int u1 = i + 2 == nu ? width_ : nodes_u_[i + 1];
-    if (u0 >= u1) continue;
-    if (!tile_smooth_[tile(i, j)]) {
-      exact_span(u0, u1, vv, du, x, y, valid);
-      continue;
-    }
-    const std::size_t at = std::size_t(i);
-    const float x0 = b[at], x1 = b[tiles + at], x2 = b[2 * tiles + at], x3 = b[3 * tiles + at];
-    const float y0 = b[4 * tiles + at], y1 = b[5 * tiles + at], y2 = b[6 * tiles + at],
-                y3 = b[7 * tiles + at];
-    const float shift = float(du) - float(nodes_u_[i]);  // k = u + du - u_i
-    for (int u = u0; u < u1; ++u) {
-      const float k = float(u) + shift;
-      x[u] = x0 + k * (x1 + k * (x2 + k * x3));
-      y[u] = y0 + k * (y1 + k * (y2 + k * y3));
-    }
-    if (valid != nullptr) std::fill(valid + u0, valid + u1, std::uint8_t(1));
-  }
+}
+
+template <class Out, class In>
+RowCubics GridMapper<Out, In>::row_cubics(int v) const {
+  if (group_tile_.empty()) return {};
+  const int j = tile_row_of(T(v));
+  if (!row_smooth_[std::size_t(j)]) return {};
+  row_coefficients(j, T(v));
+  return {row_poly_.data(), tiles_u_, group_tile_.data(), group_shift_.data()};
 }
 
 template <class Out, class In>

@@ -2,41 +2,24 @@
 /// \file
 /// The AVX-512 (F, BW, VBMI) path of the 8-bit bilinear sampler for 3- and 4-channel images:
 /// sixteen output pixels per step, with the arithmetic of sample_avx2.hpp (bit-identical to the
-/// portable bilinear_u8()). Chosen at run time like the AVX2 path.
+/// portable bilinear_u8()). Chosen at run time like the AVX2 path. The points come from two
+/// arrays (Avx512Points) or, in the fused warp, from a row's cubics evaluated in the sampler
+/// (Avx512Cubics) one step ahead, so that the mapping's arithmetic runs while the previous
+/// step's gathers load.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 
+#include "fishproj/warp/detail/cubic_rows.hpp"
 #include "fishproj/warp/detail/sample.hpp"
-
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define FISHPROJ_HAVE_AVX512_SAMPLER 1
-#include <immintrin.h>
-#else
-#define FISHPROJ_HAVE_AVX512_SAMPLER 0
-#endif
 
 namespace fishproj::detail {
 
 #if FISHPROJ_HAVE_AVX512_SAMPLER
 
-#define FISHPROJ_AVX512 __attribute__((target("avx512f,avx512bw,avx512vbmi")))
-
-// GCC 12 warns inside its own AVX-512 intrinsics (_mm512_undefined_*) once they are inlined.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#endif
-
-/// True when this CPU runs the AVX-512 sampler.
-inline bool cpu_has_avx512_sampler() {
-  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                          __builtin_cpu_supports("avx512vbmi");
-  return has;
-}
+FISHPROJ_AVX512_BEGIN
 
 /// A 64-byte table of elements V: element k is f(k).
 template <class V, class F>
@@ -110,110 +93,201 @@ FISHPROJ_AVX512 inline __m512i avx512_vertical(__m512i top, __m512i bottom, bool
                            10);
 }
 
-/// Samples pixels [0, n) of a row as sample_span<C>() would, sixteen at a time.
-/// \pre C is 3 or 4; src is a checked image of C channels.
-template <int C>
-FISHPROJ_AVX512 void sample_span_u8_avx512(const ImageView<const std::uint8_t>& src,
-                                           const float* xs, const float* ys, int n,
-                                           const std::uint8_t* border, std::uint8_t* out) {
-  static_assert(C == 3 || C == 4, "the AVX-512 sampler handles 3 and 4 channels");
-  const std::uint8_t* base = src.data;
-  const std::ptrdiff_t stride = src.stride;
-  const __m512 k32 = _mm512_set1_ps(32.f);
-  const __m512i max_x0 = _mm512_set1_epi32(simd_max_x0<C>(src));
-  const __m512i max_y0 = _mm512_set1_epi32(src.height - 2);
-  const __m512i mask31 = _mm512_set1_epi32(31);
-  const __m512i stride_v = _mm512_set1_epi32(int(stride));
-  using Tables = Avx512Tables<C>;
-  const __m512i th_lo = avx512_load(Tables::weights_h_lo),
-                th_hi = avx512_load(Tables::weights_h_hi);
-  const __m512i tv_lo = avx512_load(Tables::weights_v_lo),
-                tv_hi = avx512_load(Tables::weights_v_hi);
-  const bool simd_fits = simd_sampler_fits<C>(src);
-  const __m512i pair_shuffle = avx512_load(Tables::pair_shuffle);
-  const __m512i out_permute = avx512_load(Tables::out_permute);
-  const __m512i lane_to_bytes = avx512_load(Tables::lane_to_bytes);
-  const __m512i dup_a = avx512_load(Tables::dup_a), dup_b = avx512_load(Tables::dup_b);
-  const __m512i wv_a0 = avx512_load(Tables::wv_a0), wv_a1 = avx512_load(Tables::wv_a1);
-  const __m512i wv_b0 = avx512_load(Tables::wv_b0), wv_b1 = avx512_load(Tables::wv_b1);
-  const __mmask64 store_mask = C == 4 ? ~__mmask64(0) : (__mmask64(1) << 48) - 1;
-  // Sixteen border pixels, for the lanes outside the image.
-  std::uint32_t border_word = 0;
-  for (int c = 0; c < C; ++c) border_word |= std::uint32_t(border[c]) << (8 * c);
-  const __m512i border_pixels = _mm512_permutexvar_epi8(avx512_load(Tables::channel_of_byte),
-                                                        _mm512_set1_epi32(int(border_word)));
-  const __m512i minus_one = _mm512_set1_epi32(-1);
-  const __m512i width_v = _mm512_set1_epi32(src.width), height_v = _mm512_set1_epi32(src.height);
+/// Crop coordinates read from two arrays (the remap of a map, or a mapped row).
+struct Avx512Points {
+  const float* x;
+  const float* y;
+  /// Lanes `m` of points [i, i + 16) into X, Y (zero elsewhere).
+  FISHPROJ_AVX512 void operator()(int i, __mmask16 m, __m512& X, __m512& Y) const {
+    X = _mm512_maskz_loadu_ps(m, x + i);
+    Y = _mm512_maskz_loadu_ps(m, y + i);
+  }
+};
 
-  int i = 0;
-  for (; simd_fits && i + 16 <= n; i += 16) {
+/// Crop coordinates computed from a row's cubics, with the fused multiply-adds of
+/// eval_cubics_avx512().
+struct Avx512Cubics {
+  RowCubics row;
+
+  /// \pre i is a multiple of 16.
+  FISHPROJ_AVX512 void operator()(int i, __mmask16, __m512& X, __m512& Y) const {
+    const int g = i / 16;
+    const float* c = row.coefficients + row.tile[g];
+    const std::size_t s = row.stride;
+    const __m512 k = avx512_columns(i, row.shift[g]);
+    X = avx512_cubic(k, c[0], c[s], c[2 * s], c[3 * s]);
+    Y = avx512_cubic(k, c[4 * s], c[5 * s], c[6 * s], c[7 * s]);
+  }
+};
+
+/// The AVX-512 sampler of one image: its constants, and one step of sixteen pixels.
+template <int C>
+class Avx512Sampler {
+ public:
+  static_assert(C == 3 || C == 4, "the AVX-512 sampler handles 3 and 4 channels");
+
+  /// \pre src is a checked image of C channels.
+  FISHPROJ_AVX512 Avx512Sampler(const ImageView<const std::uint8_t>& src,
+                                const std::uint8_t* border)
+      : src_(src), border_(border) {
+    using Tables = Avx512Tables<C>;
+    max_x0_ = _mm512_set1_epi32(simd_max_x0<C>(src));
+    max_y0_ = _mm512_set1_epi32(src.height - 2);
+    stride_v_ = _mm512_set1_epi32(int(src.stride));
+    width_v_ = _mm512_set1_epi32(src.width);
+    height_v_ = _mm512_set1_epi32(src.height);
+    th_lo_ = avx512_load(Tables::weights_h_lo);
+    th_hi_ = avx512_load(Tables::weights_h_hi);
+    tv_lo_ = avx512_load(Tables::weights_v_lo);
+    tv_hi_ = avx512_load(Tables::weights_v_hi);
+    pair_shuffle_ = avx512_load(Tables::pair_shuffle);
+    out_permute_ = avx512_load(Tables::out_permute);
+    lane_to_bytes_ = avx512_load(Tables::lane_to_bytes);
+    dup_a_ = avx512_load(Tables::dup_a);
+    dup_b_ = avx512_load(Tables::dup_b);
+    wv_a0_ = avx512_load(Tables::wv_a0);
+    wv_a1_ = avx512_load(Tables::wv_a1);
+    wv_b0_ = avx512_load(Tables::wv_b0);
+    wv_b1_ = avx512_load(Tables::wv_b1);
+    // Sixteen border pixels, for the lanes outside the image.
+    std::uint32_t border_word = 0;
+    for (int c = 0; c < C; ++c) border_word |= std::uint32_t(border[c]) << (8 * c);
+    border_pixels_ = _mm512_permutexvar_epi8(avx512_load(Tables::channel_of_byte),
+                                             _mm512_set1_epi32(int(border_word)));
+    // Too small an image: every lane counts as outside the SIMD bounds (and goes portable).
+    fits_ = simd_sampler_fits<C>(src) ? 0xFFFF : 0;
+  }
+
+  /// Output pixels [0, lanes) of out at the points (xf, yf); lanes is 16 when kFull.
+  template <bool kFull>
+  FISHPROJ_AVX512 __attribute__((always_inline)) inline void step(__m512 xf, __m512 yf, int lanes,
+                                                                  std::uint8_t* out) const {
+    const __mmask16 active = kFull ? 0xFFFF : __mmask16((1u << lanes) - 1);
+    const __m512i minus_one = _mm512_set1_epi32(-1);
+    const __mmask64 full_store = C == 4 ? ~__mmask64(0) : (__mmask64(1) << 48) - 1;
+    const __mmask64 store_mask = kFull ? full_store : full_store & bytes_of_lanes(active);
     // No clamp needed: an out-of-range or NaN product converts to INT_MIN, which fails the
     // inside test (and its lane is then not loaded).
-    const __m512i X = _mm512_cvtps_epi32(_mm512_mul_ps(_mm512_loadu_ps(xs + i), k32));
-    const __m512i Y = _mm512_cvtps_epi32(_mm512_mul_ps(_mm512_loadu_ps(ys + i), k32));
+    const __m512 k32 = _mm512_set1_ps(32.f);
+    const __m512i X = _mm512_cvtps_epi32(_mm512_mul_ps(xf, k32));
+    const __m512i Y = _mm512_cvtps_epi32(_mm512_mul_ps(yf, k32));
     const __m512i x0 = _mm512_srai_epi32(X, 5), y0 = _mm512_srai_epi32(Y, 5);
     // Lanes whose 2x2 neighbourhood (and 8-byte loads) lie inside the image.
-    const __mmask16 inside =
-        _mm512_cmple_epu32_mask(x0, max_x0) & _mm512_cmple_epu32_mask(y0, max_y0);
+    const __mmask16 inside = fits_ & active & _mm512_cmple_epu32_mask(x0, max_x0_) &
+                             _mm512_cmple_epu32_mask(y0, max_y0_);
     __mmask16 outside = 0;
-    if (inside != 0xFFFF) {
+    if (inside != active) {
       // No tap of the pixel inside the image (the portable path's border case, NaN included):
       // x0 < -1, x0 >= width, y0 < -1 or y0 >= height.
-      outside = _mm512_cmplt_epi32_mask(x0, minus_one) | _mm512_cmpge_epi32_mask(x0, width_v) |
-                _mm512_cmplt_epi32_mask(y0, minus_one) | _mm512_cmpge_epi32_mask(y0, height_v);
-      if (outside == 0xFFFF) {
-        _mm512_mask_storeu_epi8(out + std::ptrdiff_t(i) * C, store_mask, border_pixels);
-        continue;
+      outside = active &
+                (_mm512_cmplt_epi32_mask(x0, minus_one) | _mm512_cmpge_epi32_mask(x0, width_v_) |
+                 _mm512_cmplt_epi32_mask(y0, minus_one) | _mm512_cmpge_epi32_mask(y0, height_v_));
+      if (outside == active) {
+        _mm512_mask_storeu_epi8(out, store_mask, border_pixels_);
+        return;
       }
     }
+    const __m512i mask31 = _mm512_set1_epi32(31);
     const __m512i ax = _mm512_and_si512(X, mask31), ay = _mm512_and_si512(Y, mask31);
     const __m512i x0_bytes =
         C == 4 ? _mm512_slli_epi32(x0, 2) : _mm512_add_epi32(x0, _mm512_slli_epi32(x0, 1));
-    const __m512i off = _mm512_add_epi32(_mm512_mullo_epi32(y0, stride_v), x0_bytes);
+    const __m512i off = _mm512_add_epi32(_mm512_mullo_epi32(y0, stride_v_), x0_bytes);
     const __m256i off_a = _mm512_castsi512_si256(off), off_b = _mm512_extracti64x4_epi64(off, 1);
     // Tap pairs, pixels 0..7 (a) and 8..15 (b), two per 128-bit lane; only inside lanes load.
+    const std::uint8_t* base = src_.data;
+    const std::uint8_t* below = base + src_.stride;
     const __mmask8 in_a = __mmask8(inside), in_b = __mmask8(inside >> 8);
-    const __m512i top_a = avx512_taps(base, off_a, in_a, pair_shuffle);
-    const __m512i top_b = avx512_taps(base, off_b, in_b, pair_shuffle);
-    const __m512i bottom_a = avx512_taps(base + stride, off_a, in_a, pair_shuffle);
-    const __m512i bottom_b = avx512_taps(base + stride, off_b, in_b, pair_shuffle);
+    const __m512i top_a = avx512_taps(base, off_a, in_a, pair_shuffle_);
+    const __m512i top_b = avx512_taps(base, off_b, in_b, pair_shuffle_);
+    const __m512i bottom_a = avx512_taps(below, off_a, in_a, pair_shuffle_);
+    const __m512i bottom_b = avx512_taps(below, off_b, in_b, pair_shuffle_);
 
-    const __m512i wh = _mm512_permutex2var_epi32(th_lo, ax, th_hi);
-    const __m512i wh_a = _mm512_permutexvar_epi32(dup_a, wh);
-    const __m512i wh_b = _mm512_permutexvar_epi32(dup_b, wh);
+    const __m512i wh = _mm512_permutex2var_epi32(th_lo_, ax, th_hi_);
+    const __m512i wh_a = _mm512_permutexvar_epi32(dup_a_, wh);
+    const __m512i wh_b = _mm512_permutexvar_epi32(dup_b_, wh);
     const __m512i h0a = _mm512_maddubs_epi16(top_a, wh_a), h0b = _mm512_maddubs_epi16(top_b, wh_b);
     const __m512i h1a = _mm512_maddubs_epi16(bottom_a, wh_a);
     const __m512i h1b = _mm512_maddubs_epi16(bottom_b, wh_b);
 
-    const __m512i wv = _mm512_permutex2var_epi32(tv_lo, ay, tv_hi);
+    const __m512i wv = _mm512_permutex2var_epi32(tv_lo_, ay, tv_hi_);
     // Even pixels of a (0 2 4 6), odd (1 3 5 7), and the same for b (8 .. 15).
-    const __m512i qa0 = avx512_vertical(h0a, h1a, false, _mm512_permutexvar_epi32(wv_a0, wv));
-    const __m512i qa1 = avx512_vertical(h0a, h1a, true, _mm512_permutexvar_epi32(wv_a1, wv));
-    const __m512i qb0 = avx512_vertical(h0b, h1b, false, _mm512_permutexvar_epi32(wv_b0, wv));
-    const __m512i qb1 = avx512_vertical(h0b, h1b, true, _mm512_permutexvar_epi32(wv_b1, wv));
+    const __m512i qa0 = avx512_vertical(h0a, h1a, false, _mm512_permutexvar_epi32(wv_a0_, wv));
+    const __m512i qa1 = avx512_vertical(h0a, h1a, true, _mm512_permutexvar_epi32(wv_a1_, wv));
+    const __m512i qb0 = avx512_vertical(h0b, h1b, false, _mm512_permutexvar_epi32(wv_b0_, wv));
+    const __m512i qb1 = avx512_vertical(h0b, h1b, true, _mm512_permutexvar_epi32(wv_b1_, wv));
     const __m512i packed =
         _mm512_packus_epi16(_mm512_packs_epi32(qa0, qa1), _mm512_packs_epi32(qb0, qb1));
-    __m512i pixels = _mm512_permutexvar_epi8(out_permute, packed);
-    if (outside != 0) {
-      const __mmask64 border_bytes_mask = _mm512_movepi8_mask(
-          _mm512_permutexvar_epi8(lane_to_bytes, _mm512_maskz_mov_epi32(outside, minus_one)));
-      pixels = _mm512_mask_blend_epi8(border_bytes_mask, pixels, border_pixels);
-    }
-    _mm512_mask_storeu_epi8(out + std::ptrdiff_t(i) * C, store_mask, pixels);
+    __m512i pixels = _mm512_permutexvar_epi8(out_permute_, packed);
+    if (outside != 0)
+      pixels = _mm512_mask_blend_epi8(bytes_of_lanes(outside), pixels, border_pixels_);
+    _mm512_mask_storeu_epi8(out, store_mask, pixels);
     // Lanes on the image edge (some taps inside, some outside): the portable path.
-    for (unsigned edge = 0xFFFFu & ~unsigned(inside | outside); edge != 0; edge &= edge - 1) {
-      const int at = i + __builtin_ctz(edge);
-      sample_span<C>(src, xs, ys, at, at + 1, border, out);
+    const unsigned edge = active & ~unsigned(inside | outside);
+    if (edge != 0) {
+      alignas(64) float xs[16], ys[16];
+      _mm512_store_ps(xs, xf);
+      _mm512_store_ps(ys, yf);
+      for (unsigned e = edge; e != 0; e &= e - 1) {
+        const int lane = __builtin_ctz(e);
+        sample_span<C>(src_, xs, ys, lane, lane + 1, border_, out);
+      }
     }
   }
-  sample_span<C>(src, xs, ys, i, n, border, out);
+
+ private:
+  /// The output bytes of the pixels (lanes) in m.
+  FISHPROJ_AVX512 __mmask64 bytes_of_lanes(__mmask16 m) const {
+    return _mm512_movepi8_mask(
+        _mm512_permutexvar_epi8(lane_to_bytes_, _mm512_maskz_mov_epi32(m, _mm512_set1_epi32(-1))));
+  }
+
+  ImageView<const std::uint8_t> src_;
+  const std::uint8_t* border_;
+  __m512i max_x0_, max_y0_, stride_v_, width_v_, height_v_;
+  __m512i th_lo_, th_hi_, tv_lo_, tv_hi_;
+  __m512i pair_shuffle_, out_permute_, lane_to_bytes_, dup_a_, dup_b_;
+  __m512i wv_a0_, wv_a1_, wv_b0_, wv_b1_, border_pixels_;
+  __mmask16 fits_;
+};
+
+/// Samples pixels [0, n) of a row, at the points `points` gives, as sample_span<C>() would,
+/// sixteen at a time.
+/// \pre C is 3 or 4; src is a checked image of C channels.
+template <int C, class Points>
+FISHPROJ_AVX512 void sample_points_u8_avx512(const ImageView<const std::uint8_t>& src,
+                                             const Points& points, int n,
+                                             const std::uint8_t* border, std::uint8_t* out) {
+  const Avx512Sampler<C> sampler(src, border);
+  const auto lanes = [n](int i) { return __mmask16(n - i >= 16 ? 0xFFFFu : (1u << (n - i)) - 1); };
+  if (n <= 0) return;
+  // The points of each step are computed one step ahead, so that their arithmetic overlaps the
+  // previous step's loads.
+  __m512 x, y;
+  points(0, lanes(0), x, y);
+  int i = 0;
+  for (; i + 16 < n; i += 16) {
+    __m512 next_x, next_y;
+    points(i + 16, lanes(i + 16), next_x, next_y);
+    sampler.template step<true>(x, y, 16, out + std::ptrdiff_t(i) * C);
+    x = next_x;
+    y = next_y;
+  }
+  if (n - i == 16) {
+    sampler.template step<true>(x, y, 16, out + std::ptrdiff_t(i) * C);
+  } else {
+    sampler.template step<false>(x, y, n - i, out + std::ptrdiff_t(i) * C);
+  }
 }
 
-#undef FISHPROJ_AVX512
+/// Samples pixels [0, n) of a row as sample_span<C>() would, sixteen at a time.
+template <int C>
+FISHPROJ_AVX512 void sample_span_u8_avx512(const ImageView<const std::uint8_t>& src,
+                                           const float* xs, const float* ys, int n,
+                                           const std::uint8_t* border, std::uint8_t* out) {
+  sample_points_u8_avx512<C>(src, Avx512Points{xs, ys}, n, border, out);
+}
 
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
+FISHPROJ_AVX512_END
 
 #endif  // FISHPROJ_HAVE_AVX512_SAMPLER
 

@@ -56,4 +56,28 @@ void sample_row(const ImageView<const E>& src, const float* x, const float* y, i
   with_channels(src.channels, [&](auto c) { sample_span<c()>(src, x, y, 0, n, border, out); });
 }
 
+/// out[i * C + c] = sample at the points of `row` (a RowCubics with coefficients) for i in
+/// [0, n), computed inside the sampler, for the paths that can (the AVX-512 one, 8-bit 3- and
+/// 4-channel images); false, with nothing written, for the others.
+template <class E>
+bool sample_row_cubics(const ImageView<const E>& src, const RowCubics& row, int n, const E* border,
+                       E* out, SamplerPath path) {
+#if FISHPROJ_HAVE_AVX512_SAMPLER
+  if constexpr (std::is_same_v<E, std::uint8_t>) {
+    if (path == SamplerPath::kAvx512 && row.coefficients != nullptr) {
+      if (src.channels == 3) {
+        sample_points_u8_avx512<3>(src, Avx512Cubics{row}, n, border, out);
+        return true;
+      }
+      if (src.channels == 4) {
+        sample_points_u8_avx512<4>(src, Avx512Cubics{row}, n, border, out);
+        return true;
+      }
+    }
+  }
+#endif
+  (void)src, (void)row, (void)n, (void)border, (void)out, (void)path;
+  return false;
+}
+
 }  // namespace fishproj::detail
