@@ -3,9 +3,11 @@
 /// The fused warp: samples the input image straight into a crop, row by row, without a map.
 ///
 /// For each crop row the mapping (exact on a coarse grid, interpolated inside the tiles where
-/// that is accurate, see MapOptions) is written into a row buffer and sampled at once, so the
-/// result equals make_warp_map() + remap() pixel for pixel while the geometry costs a small
-/// share of the time.
+/// that is accurate, see MapOptions) is written into a row buffer and sampled at once; with the
+/// AVX-512 sampler, rows made only of interpolated tiles skip the buffer: their cubics are
+/// evaluated inside the sampler, 16 pixels at a time, with the arithmetic the mapped rows use.
+/// Either way the result equals make_warp_map() + remap() pixel for pixel while the geometry
+/// costs a small share of the time.
 #pragma once
 
 #include <Eigen/Core>
@@ -111,12 +113,12 @@ void fused_rows(const Mapper& mapper, const ImageView<const E>& src, int level,
   }
   if (k == 1) {
     const SamplerPath path = sampler_path<E>(src.channels, options.sample.simd);
+    // At level 0, rows of cubics are evaluated inside the sampler where it can.
+    if (level == 0 &&
+        sample_mapped_rows(src, mapper, x.data(), y.data(), border.data(), dst, path)) {
+      return;
+    }
     for (int v = 0; v < mapper.height(); ++v) {
-      // At level 0, rows of cubics are evaluated inside the sampler where it can.
-      if (level == 0 &&
-          sample_row_cubics(src, mapper.row_cubics(v), width, border.data(), dst.row(v), path)) {
-        continue;
-      }
       mapper.row(v, x.data(), y.data(), nullptr);
       to_level();
       sample_row(src, x.data(), y.data(), width, border.data(), dst.row(v), path);

@@ -90,6 +90,23 @@ FISHPROJ_AVX512 inline void eval_cubics_avx512(const float* c, std::size_t tiles
   }
 }
 
+/// tile_cubics_at() with AVX-512.
+FISHPROJ_AVX512 inline void tile_cubics_at_avx512(const float* P, std::size_t tiles, float t,
+                                                  float* b) {
+  const __m512 tv = _mm512_set1_ps(t);
+  for (std::size_t i = 0; i < tiles; i += 16) {
+    const __mmask16 m = __mmask16(tiles - i >= 16 ? 0xFFFFu : (1u << (tiles - i)) - 1);
+    for (std::size_t q = 0; q < 8; ++q) {
+      const float* p = P + 4 * q * tiles + i;
+      __m512 r = _mm512_maskz_loadu_ps(m, p + 3 * tiles);
+      r = _mm512_fmadd_ps(r, tv, _mm512_maskz_loadu_ps(m, p + 2 * tiles));
+      r = _mm512_fmadd_ps(r, tv, _mm512_maskz_loadu_ps(m, p + tiles));
+      r = _mm512_fmadd_ps(r, tv, _mm512_maskz_loadu_ps(m, p));
+      _mm512_mask_storeu_ps(b + q * tiles + i, m, r);
+    }
+  }
+}
+
 FISHPROJ_AVX512_END
 
 #endif  // FISHPROJ_HAVE_AVX512_SAMPLER
@@ -111,6 +128,22 @@ inline void eval_cubics(const float* c, std::size_t tiles, const int* begin, con
       x[u] = x0 + k * (x1 + k * (x2 + k * x3));
       y[u] = y0 + k * (y1 + k * (y2 + k * y3));
     }
+  }
+}
+
+/// \brief The cubics of every tile of a tile row along one crop row (at t = v - v_j): coefficient
+/// q = 0 .. 7 of tile i, b[q * tiles + i] = P0 + t (P1 + t (P2 + t P3)) with
+/// Pn = P[(4 q + n) * tiles + i], the tile's coefficient q as a cubic in t.
+inline void tile_cubics_at(const float* __restrict P, std::size_t tiles, float t,
+                           float* __restrict b) {
+#if FISHPROJ_HAVE_AVX512_SAMPLER
+  if (cpu_has_avx512_sampler()) return tile_cubics_at_avx512(P, tiles, t, b);
+#endif
+  for (std::size_t q = 0; q < 8; ++q) {
+    const float* p0 = P + 4 * q * tiles;
+    const float *p1 = p0 + tiles, *p2 = p1 + tiles, *p3 = p2 + tiles;
+    float* bq = b + q * tiles;
+    for (std::size_t i = 0; i < tiles; ++i) bq[i] = p0[i] + t * (p1[i] + t * (p2[i] + t * p3[i]));
   }
 }
 

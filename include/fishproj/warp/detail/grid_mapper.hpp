@@ -84,9 +84,10 @@ class GridMapper {
   void exact_span(int u0, int u1, T v, T du, float* x, float* y, std::uint8_t* valid) const;
   /// Evaluates the grid at this step and checks its tiles; false when a tile with valid
   /// corners failed its check.
-  bool build(int step, double max_error_px);
+  /// last: no finer grid follows (every tile is then checked, even after a failure).
+  bool build(int step, double max_error_px, bool last);
   void cross_derivatives();
-  bool check_tiles(double max_error_px);
+  bool check_tiles(double max_error_px, bool last);
   /// Fills poly_ with the patches of tile row j (when it holds another).
   void tile_row_poly(int j) const;
   /// The tile row holding crop row vv (the edge tiles extrapolate beyond the outer nodes).
@@ -171,7 +172,9 @@ GridMapper<Out, In>::GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_
   // kMinStep): the patch error falls with the fourth power of the step.
   constexpr int kMinStep = 8;
   int step = std::max(options.tile, 2);
-  while (!build(step, options.max_error_px) && step > kMinStep) step = std::max(step / 2, kMinStep);
+  while (!build(step, options.max_error_px, step <= kMinStep) && step > kMinStep) {
+    step = std::max(step / 2, kMinStep);
+  }
   tiles_u_ = nodes_u_.size() - 1;
   poly_.assign(32 * tiles_u_, 0.f);
   row_poly_.assign(8 * tiles_u_, 0.f);
@@ -211,35 +214,66 @@ void GridMapper<Out, In>::group_tables() {
 }
 
 template <class Out, class In>
-bool GridMapper<Out, In>::build(int step, double max_error_px) {
+bool GridMapper<Out, In>::build(int step, double max_error_px, bool last) {
+  // The nodes this grid shares with the previous (coarser) one are kept, not mapped again.
+  const std::vector<int> old_u = std::move(nodes_u_), old_v = std::move(nodes_v_);
+  const std::vector<Node> old_nodes = std::move(nodes_);
+  const std::vector<std::uint8_t> old_valid = std::move(node_valid_);
   nodes_u_ = node_positions(width_, step);
   nodes_v_ = node_positions(height_, step);
   const std::size_t nu = nodes_u_.size(), nv = nodes_v_.size();
   tile_smooth_.assign((nu - 1) * (nv - 1), 0);
   if (exact_) return true;
+  // Index of each position in the previous grid's (ascending) positions, or -1.
+  const auto previous = [](const std::vector<int>& from, const std::vector<int>& to) {
+    std::vector<int> index(to.size(), -1);
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < to.size(); ++i) {
+      while (k < from.size() && from[k] < to[i]) ++k;
+      if (k < from.size() && from[k] == to[i]) index[i] = int(k);
+    }
+    return index;
+  };
+  const std::vector<int> iu = previous(old_u, nodes_u_), iv = previous(old_v, nodes_v_);
   const std::size_t n = nu * nv;
-  std::vector<T> u(n), v(n), x(n), y(n), jacobian(4 * n);
+  nodes_.resize(n);
   node_valid_.resize(n);
+  std::vector<std::size_t> todo;
+  std::vector<T> u, v;
+  todo.reserve(n);
+  u.reserve(n);
+  v.reserve(n);
   for (std::size_t j = 0; j < nv; ++j) {
     for (std::size_t i = 0; i < nu; ++i) {
-      u[node(int(i), int(j))] = T(nodes_u_[i]);
-      v[node(int(i), int(j))] = T(nodes_v_[j]);
+      const std::size_t k = node(int(i), int(j));
+      if (iu[i] >= 0 && iv[j] >= 0) {
+        const std::size_t from = std::size_t(iv[j]) * old_u.size() + std::size_t(iu[i]);
+        nodes_[k] = old_nodes[from];
+        node_valid_[k] = old_valid[from];
+        continue;
+      }
+      todo.push_back(k);
+      u.push_back(T(nodes_u_[i]));
+      v.push_back(T(nodes_v_[j]));
     }
   }
-  map_exact(out_, R_cam_crop_, in_, int(n), u.data(), v.data(), x.data(), y.data(),
-            node_valid_.data(), jacobian.data());
-  nodes_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    Node& nd = nodes_[k];
-    nd.f[0] = x[k];
-    nd.f[1] = y[k];
-    nd.fu[0] = jacobian[4 * k];
-    nd.fv[0] = jacobian[4 * k + 1];
-    nd.fu[1] = jacobian[4 * k + 2];
-    nd.fv[1] = jacobian[4 * k + 3];
+  const std::size_t m = todo.size();
+  std::vector<T> x(m + 1), y(m + 1), jacobian(4 * m + 4);
+  std::vector<std::uint8_t> ok(m + 1);
+  map_exact(out_, R_cam_crop_, in_, int(m), u.data(), v.data(), x.data(), y.data(), ok.data(),
+            jacobian.data());
+  for (std::size_t q = 0; q < m; ++q) {
+    Node& nd = nodes_[todo[q]];
+    nd.f[0] = x[q];
+    nd.f[1] = y[q];
+    nd.fu[0] = jacobian[4 * q];
+    nd.fv[0] = jacobian[4 * q + 1];
+    nd.fu[1] = jacobian[4 * q + 2];
+    nd.fv[1] = jacobian[4 * q + 3];
+    node_valid_[todo[q]] = ok[q];
   }
   cross_derivatives();
-  return check_tiles(max_error_px);
+  return check_tiles(max_error_px, last);
 }
 
 template <class Out, class In>
@@ -328,42 +362,60 @@ Eigen::Matrix<typename GridMapper<Out, In>::T, 2, 1> GridMapper<Out, In>::patch(
 }
 
 template <class Out, class In>
-bool GridMapper<Out, In>::check_tiles(double max_error_px) {
+bool GridMapper<Out, In>::check_tiles(double max_error_px, bool last) {
   const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
   const std::size_t tiles = std::size_t(nu - 1) * std::size_t(nv - 1);
+  // The tiles with valid corners, each checked at its centre.
   std::vector<int> ti, tj;
-  std::vector<T> u, v;
   ti.reserve(tiles);
   tj.reserve(tiles);
-  u.reserve(tiles + 1);
-  v.reserve(tiles + 1);
   for (int j = 0; j + 1 < nv; ++j) {
     for (int i = 0; i + 1 < nu; ++i) {
-      if (!node_valid_[node(i, j)] || !node_valid_[node(i + 1, j)] ||
-          !node_valid_[node(i, j + 1)] || !node_valid_[node(i + 1, j + 1)]) {
-        continue;
+      if (node_valid_[node(i, j)] && node_valid_[node(i + 1, j)] && node_valid_[node(i, j + 1)] &&
+          node_valid_[node(i + 1, j + 1)]) {
+        ti.push_back(i);
+        tj.push_back(j);
       }
-      ti.push_back(i);
-      tj.push_back(j);
-      u.push_back(T(nodes_u_[i] + nodes_u_[i + 1]) / T(2));
-      v.push_back(T(nodes_v_[j] + nodes_v_[j + 1]) / T(2));
     }
   }
-  const std::size_t n = ti.size();
-  std::vector<T> x(n + 1), y(n + 1);
-  std::vector<std::uint8_t> ok(n + 1);
-  map_exact(out_, R_cam_crop_, in_, int(n), u.data(), v.data(), x.data(), y.data(), ok.data());
-  // Squared distances against the squared limit (NaN fails).
   const T limit2 = T(max_error_px) * T(max_error_px);
-  bool all_pass = true;
-  for (std::size_t k = 0; k < n; ++k) {
-    const Eigen::Matrix<T, 2, 1> p = patch(ti[k], tj[k], T(0.5), T(0.5));
-    const T dx = p.x() - x[k], dy = p.y() - y[k];
-    const bool pass = ok[k] && dx * dx + dy * dy <= limit2;
-    tile_smooth_[tile(ti[k], tj[k])] = pass ? 1 : 0;
-    all_pass = all_pass && pass;
+  // Checks the candidates `which` (indices into ti, tj) and marks their tiles; true when all
+  // pass.
+  const auto check = [&](const std::vector<std::size_t>& which) {
+    const std::size_t n = which.size();
+    std::vector<T> u(n + 1), v(n + 1), x(n + 1), y(n + 1);
+    std::vector<std::uint8_t> ok(n + 1);
+    for (std::size_t k = 0; k < n; ++k) {
+      const int i = ti[which[k]], j = tj[which[k]];
+      u[k] = T(nodes_u_[i] + nodes_u_[i + 1]) / T(2);
+      v[k] = T(nodes_v_[j] + nodes_v_[j + 1]) / T(2);
+    }
+    map_exact(out_, R_cam_crop_, in_, int(n), u.data(), v.data(), x.data(), y.data(), ok.data());
+    bool all_pass = true;
+    for (std::size_t k = 0; k < n; ++k) {
+      const int i = ti[which[k]], j = tj[which[k]];
+      const Eigen::Matrix<T, 2, 1> p = patch(i, j, T(0.5), T(0.5));
+      const T dx = p.x() - x[k], dy = p.y() - y[k];  // squared distance: NaN fails
+      const bool pass = ok[k] && dx * dx + dy * dy <= limit2;
+      tile_smooth_[tile(i, j)] = pass ? 1 : 0;
+      all_pass = all_pass && pass;
+    }
+    return all_pass;
+  };
+  if (!last) {
+    // A grid that may still be refined: its corner tiles and the middle one first (where the
+    // mapping bends most, or at the box), and no further checks when one of them fails.
+    std::vector<std::size_t> probes;
+    for (std::size_t k = 0; k < ti.size(); ++k) {
+      const bool edge_u = ti[k] == 0 || ti[k] == nu - 2, edge_v = tj[k] == 0 || tj[k] == nv - 2;
+      const bool middle = ti[k] == (nu - 2) / 2 && tj[k] == (nv - 2) / 2;
+      if ((edge_u && edge_v) || middle) probes.push_back(k);
+    }
+    if (!check(probes)) return false;
   }
-  return all_pass;
+  std::vector<std::size_t> all(ti.size());
+  for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
+  return check(all);
 }
 
 template <class Out, class In>
@@ -423,14 +475,7 @@ void GridMapper<Out, In>::row_coefficients(int j, T vv) const {
   const std::size_t tiles = tiles_u_;
   const float t = float(vv - T(nodes_v_[j]));
   tile_row_poly(j);
-  const float* P = poly_.data();
-  float* b = row_poly_.data();
-  for (std::size_t q = 0; q < 8; ++q) {
-    const float* p0 = P + 4 * q * tiles;
-    const float *p1 = p0 + tiles, *p2 = p1 + tiles, *p3 = p2 + tiles;
-    float* bq = b + q * tiles;
-    for (std::size_t i = 0; i < tiles; ++i) bq[i] = p0[i] + t * (p1[i] + t * (p2[i] + t * p3[i]));
-  }
+  tile_cubics_at(poly_.data(), tiles, t, row_poly_.data());
 }
 
 template <class Out, class In>

@@ -250,14 +250,11 @@ class Avx512Sampler {
   __mmask16 fits_;
 };
 
-/// Samples pixels [0, n) of a row, at the points `points` gives, as sample_span<C>() would,
-/// sixteen at a time.
-/// \pre C is 3 or 4; src is a checked image of C channels.
+/// Samples pixels [0, n) of a row with `sampler`, at the points `points` gives, as
+/// sample_span<C>() would, sixteen at a time.
 template <int C, class Points>
-FISHPROJ_AVX512 void sample_points_u8_avx512(const ImageView<const std::uint8_t>& src,
-                                             const Points& points, int n,
-                                             const std::uint8_t* border, std::uint8_t* out) {
-  const Avx512Sampler<C> sampler(src, border);
+FISHPROJ_AVX512 __attribute__((always_inline)) inline void sample_points_with(
+    const Avx512Sampler<C>& sampler, const Points& points, int n, std::uint8_t* out) {
   const auto lanes = [n](int i) { return __mmask16(n - i >= 16 ? 0xFFFFu : (1u << (n - i)) - 1); };
   if (n <= 0) return;
   // The points of each step are computed one step ahead, so that their arithmetic overlaps the
@@ -276,6 +273,36 @@ FISHPROJ_AVX512 void sample_points_u8_avx512(const ImageView<const std::uint8_t>
     sampler.template step<true>(x, y, 16, out + std::ptrdiff_t(i) * C);
   } else {
     sampler.template step<false>(x, y, n - i, out + std::ptrdiff_t(i) * C);
+  }
+}
+
+/// Samples pixels [0, n) of a row, at the points `points` gives, as sample_span<C>() would.
+/// \pre C is 3 or 4; src is a checked image of C channels.
+template <int C, class Points>
+FISHPROJ_AVX512 void sample_points_u8_avx512(const ImageView<const std::uint8_t>& src,
+                                             const Points& points, int n,
+                                             const std::uint8_t* border, std::uint8_t* out) {
+  sample_points_with(Avx512Sampler<C>(src, border), points, n, out);
+}
+
+/// \brief Samples every row v of dst (dst.width pixels) with one sampler: at the points of
+/// cubics(v) (a RowCubics) where it has coefficients, else at the points mapped(v, x, y)
+/// writes into x and y (dst.width floats each).
+/// \pre C is 3 or 4; src and dst are checked images of C channels.
+template <int C, class Cubics, class Mapped>
+FISHPROJ_AVX512 void sample_rows_u8_avx512(const ImageView<const std::uint8_t>& src,
+                                           const Cubics& cubics, const Mapped& mapped, float* x,
+                                           float* y, const std::uint8_t* border,
+                                           const ImageView<std::uint8_t>& dst) {
+  const Avx512Sampler<C> sampler(src, border);
+  for (int v = 0; v < dst.height; ++v) {
+    const RowCubics row = cubics(v);
+    if (row.coefficients != nullptr) {
+      sample_points_with(sampler, Avx512Cubics{row}, dst.width, dst.row(v));
+    } else {
+      mapped(v, x, y);
+      sample_points_with(sampler, Avx512Points{x, y}, dst.width, dst.row(v));
+    }
   }
 }
 

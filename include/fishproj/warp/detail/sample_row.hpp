@@ -56,27 +56,28 @@ void sample_row(const ImageView<const E>& src, const float* x, const float* y, i
   with_channels(src.channels, [&](auto c) { sample_span<c()>(src, x, y, 0, n, border, out); });
 }
 
-/// out[i * C + c] = sample at the points of `row` (a RowCubics with coefficients) for i in
-/// [0, n), computed inside the sampler, for the paths that can (the AVX-512 one, 8-bit 3- and
-/// 4-channel images); false, with nothing written, for the others.
-template <class E>
-bool sample_row_cubics(const ImageView<const E>& src, const RowCubics& row, int n, const E* border,
-                       E* out, SamplerPath path) {
+/// \brief Samples every row v of dst where the path can (the AVX-512 one, 8-bit 3- and
+/// 4-channel images): at the points of mapper.row_cubics(v), evaluated inside the sampler, where
+/// it has coefficients, else at those of mapper.row(v, x, y) (x, y: dst.width floats each).
+/// False, with nothing written, for the other paths.
+template <class E, class Mapper>
+bool sample_mapped_rows(const ImageView<const E>& src, const Mapper& mapper, float* x, float* y,
+                        const E* border, const ImageView<E>& dst, SamplerPath path) {
 #if FISHPROJ_HAVE_AVX512_SAMPLER
   if constexpr (std::is_same_v<E, std::uint8_t>) {
-    if (path == SamplerPath::kAvx512 && row.coefficients != nullptr) {
+    if (path == SamplerPath::kAvx512 && (src.channels == 3 || src.channels == 4)) {
+      const auto cubics = [&](int v) { return mapper.row_cubics(v); };
+      const auto mapped = [&](int v, float* xs, float* ys) { mapper.row(v, xs, ys, nullptr); };
       if (src.channels == 3) {
-        sample_points_u8_avx512<3>(src, Avx512Cubics{row}, n, border, out);
-        return true;
+        sample_rows_u8_avx512<3>(src, cubics, mapped, x, y, border, dst);
+      } else {
+        sample_rows_u8_avx512<4>(src, cubics, mapped, x, y, border, dst);
       }
-      if (src.channels == 4) {
-        sample_points_u8_avx512<4>(src, Avx512Cubics{row}, n, border, out);
-        return true;
-      }
+      return true;
     }
   }
 #endif
-  (void)src, (void)row, (void)n, (void)border, (void)out, (void)path;
+  (void)src, (void)mapper, (void)x, (void)y, (void)border, (void)dst, (void)path;
   return false;
 }
 
