@@ -19,13 +19,14 @@
 namespace fishproj::detail {
 
 /// \brief A mapped crop row as one cubic per 16-column group (GridMapper::row_cubics()):
-/// group g (columns 16 g .. 16 g + 15) maps to x = c0 + k (c1 + k (c2 + k c3)), y likewise with
-/// c4 .. c7, at k = u + shift[g], where c_q = coefficients[q * stride + tile[g]].
+/// group g (columns 16 g .. 16 g + 15) lies in tile i = tile[g] and maps to
+/// x = c0 + k (c1 + k (c2 + k c3)), y likewise with c4 .. c7, at k = u - node[i], where
+/// c_q = coefficients[q * stride + i].
 struct RowCubics {
   const float* coefficients = nullptr;  ///< null: the row is not all cubics
   std::size_t stride = 0;
   const int* tile = nullptr;
-  const float* shift = nullptr;
+  const int* node = nullptr;
 };
 
 #if FISHPROJ_HAVE_AVX512_SAMPLER
@@ -72,20 +73,27 @@ FISHPROJ_AVX512 inline __m512 avx512_columns(int u0, float shift) {
                        _mm512_set1_ps(shift));
 }
 
+/// The cubics c_q = c[q * stride] (x: q = 0 .. 3, y: 4 .. 7) at k = u + shift for the sixteen
+/// columns u0 .. u0 + 15: the one evaluation of both the mapped rows and the fused sampler.
+FISHPROJ_AVX512 inline void avx512_tile_cubics(const float* c, std::size_t stride, int u0,
+                                               float shift, __m512& x, __m512& y) {
+  const __m512 k = avx512_columns(u0, shift);
+  x = avx512_cubic(k, c[0], c[stride], c[2 * stride], c[3 * stride]);
+  y = avx512_cubic(k, c[4 * stride], c[5 * stride], c[6 * stride], c[7 * stride]);
+}
+
 /// eval_cubics() with AVX-512.
 FISHPROJ_AVX512 inline void eval_cubics_avx512(const float* c, std::size_t tiles, const int* begin,
                                                const int* end, const int* node, float du, float* x,
                                                float* y) {
   for (std::size_t i = 0; i < tiles; ++i) {
     const float shift = du - float(node[i]);
-    const float* ci = c + i;
-    const float x0 = ci[0], x1 = ci[tiles], x2 = ci[2 * tiles], x3 = ci[3 * tiles];
-    const float y0 = ci[4 * tiles], y1 = ci[5 * tiles], y2 = ci[6 * tiles], y3 = ci[7 * tiles];
     for (int u = begin[i]; u < end[i]; u += 16) {
       const __mmask16 m = __mmask16(end[i] - u >= 16 ? 0xFFFFu : (1u << (end[i] - u)) - 1);
-      const __m512 k = avx512_columns(u, shift);
-      _mm512_mask_storeu_ps(x + u, m, avx512_cubic(k, x0, x1, x2, x3));
-      _mm512_mask_storeu_ps(y + u, m, avx512_cubic(k, y0, y1, y2, y3));
+      __m512 xs, ys;
+      avx512_tile_cubics(c + i, tiles, u, shift, xs, ys);
+      _mm512_mask_storeu_ps(x + u, m, xs);
+      _mm512_mask_storeu_ps(y + u, m, ys);
     }
   }
 }

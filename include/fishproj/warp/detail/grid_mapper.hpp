@@ -94,7 +94,8 @@ class GridMapper {
   int tile_row_of(T vv) const;
   /// Fills row_poly_ with each tile's cubic in k along crop row vv of tile row j.
   void row_coefficients(int j, T vv) const;
-  /// Fills group_tile_, group_shift_ and row_smooth_ (row_cubics()'s tables).
+  /// Fills group_tile_, tile_begin_, tile_end_ and row_smooth_ (the tables of row() and
+  /// row_cubics()).
   void group_tables();
   /// The patch of tile (i, j) at local coordinates s, t in [0, 1] (beyond: extrapolation).
   Eigen::Matrix<T, 2, 1> patch(int i, int j, T s, T t) const;
@@ -120,11 +121,10 @@ class GridMapper {
   mutable std::vector<std::array<T, 4>> column_;
   std::vector<std::uint8_t> node_valid_;
   std::vector<std::uint8_t> tile_smooth_;  ///< per tile: 1 = interpolate, 0 = map exactly
-  /// Per 16-column group: its tile and its shift k - u = -u_i (empty when groups straddle
-  /// tiles); per tile: its columns [begin, end) (the first and last tiles also take those
-  /// beyond their nodes); per tile row: 1 when all its tiles are interpolated.
+  /// Per 16-column group: its tile (empty when groups straddle tiles); per tile: its columns
+  /// [begin, end) (the first and last tiles also take those beyond their nodes); per tile row:
+  /// 1 when all its tiles are interpolated.
   std::vector<int> group_tile_, tile_begin_, tile_end_;
-  std::vector<float> group_shift_;
   std::vector<std::uint8_t> row_smooth_;
 };
 
@@ -198,18 +198,15 @@ void GridMapper<Out, In>::group_tables() {
     tile_end_[std::size_t(i)] = i + 2 == nu ? width_ : nodes_u_[std::size_t(i) + 1];
   }
   group_tile_.clear();
-  group_shift_.clear();
   if (exact_) return;
   std::size_t i = 0;
   for (int u = 0; u < width_; u += 16) {
     while (u >= tile_end_[i]) ++i;
     if (std::min(u + 16, width_) > tile_end_[i]) {  // the group straddles two tiles
       group_tile_.clear();
-      group_shift_.clear();
       return;
     }
     group_tile_.push_back(int(i));
-    group_shift_.push_back(0.f - float(nodes_u_[i]));  // as row() with du = 0
   }
 }
 
@@ -472,10 +469,8 @@ template <class Out, class In>
 void GridMapper<Out, In>::row_coefficients(int j, T vv) const {
   // Each tile's cubic in k along this row: its coefficients are cubics in t (Horner, every
   // tile at once).
-  const std::size_t tiles = tiles_u_;
-  const float t = float(vv - T(nodes_v_[j]));
   tile_row_poly(j);
-  tile_cubics_at(poly_.data(), tiles, t, row_poly_.data());
+  tile_cubics_at(poly_.data(), tiles_u_, float(vv - T(nodes_v_[j])), row_poly_.data());
 }
 
 template <class Out, class In>
@@ -484,7 +479,7 @@ RowCubics GridMapper<Out, In>::row_cubics(int v) const {
   const int j = tile_row_of(T(v));
   if (!row_smooth_[std::size_t(j)]) return {};
   row_coefficients(j, T(v));
-  return {row_poly_.data(), tiles_u_, group_tile_.data(), group_shift_.data()};
+  return {row_poly_.data(), tiles_u_, group_tile_.data(), nodes_u_.data()};
 }
 
 template <class Out, class In>

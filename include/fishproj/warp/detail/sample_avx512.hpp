@@ -104,19 +104,15 @@ struct Avx512Points {
   }
 };
 
-/// Crop coordinates computed from a row's cubics, with the fused multiply-adds of
-/// eval_cubics_avx512().
+/// Crop coordinates computed from a row's cubics, as eval_cubics_avx512() computes them.
 struct Avx512Cubics {
   RowCubics row;
 
   /// \pre i is a multiple of 16.
   FISHPROJ_AVX512 void operator()(int i, __mmask16, __m512& X, __m512& Y) const {
-    const int g = i / 16;
-    const float* c = row.coefficients + row.tile[g];
-    const std::size_t s = row.stride;
-    const __m512 k = avx512_columns(i, row.shift[g]);
-    X = avx512_cubic(k, c[0], c[s], c[2 * s], c[3 * s]);
-    Y = avx512_cubic(k, c[4 * s], c[5 * s], c[6 * s], c[7 * s]);
+    const int tile = row.tile[i / 16];
+    // The shift of eval_cubics() with du = 0.
+    avx512_tile_cubics(row.coefficients + tile, row.stride, i, 0.f - float(row.node[tile]), X, Y);
   }
 };
 
