@@ -279,13 +279,29 @@ void expect_simd_paths_equal_portable(const ImageView<const std::uint8_t>& src,
     paths.push_back(SamplerPath::kAvx2);
   if (best == SamplerPath::kAvx512) paths.push_back(SamplerPath::kAvx512);
   for (SamplerPath path : paths) {
-    std::fill(simd.begin(), simd.end(), std::uint8_t(0));
-    fishproj::detail::sample_row(src, x.data(), y.data(), n, border, simd.data(), path);
-    for (int i = 0; i < n * channels; ++i) {
-      ASSERT_EQ(portable[std::size_t(i)], simd[std::size_t(i)])
-          << "path " << int(path) << " image " << src.width << "x" << src.height << "x" << channels
-          << " point " << i / channels << " at " << x[std::size_t(i / channels)] << ", "
-          << y[std::size_t(i / channels)];
+    // Whole spans, and prefixes whose lengths end a SIMD step early, on it, or just after it.
+    for (int m : {n, 1, 15, 16, 17, 31, 32, 33, 47, 48, 49}) {
+      if (m > n) continue;
+      std::fill(simd.begin(), simd.end(), std::uint8_t(0));
+      fishproj::detail::sample_row(src, x.data(), y.data(), m, border, simd.data(), path);
+      for (int i = 0; i < m * channels; ++i) {
+        ASSERT_EQ(portable[std::size_t(i)], simd[std::size_t(i)])
+            << "path " << int(path) << " image " << src.width << "x" << src.height << "x"
+            << channels << " span " << m << " point " << i / channels << " at "
+            << x[std::size_t(i / channels)] << ", " << y[std::size_t(i / channels)];
+      }
+    }
+    // The points as the rows of a map (the row loop that prefetches from the rows above).
+    for (int width : {97, 16, 5}) {
+      const int rows = n / width;
+      if (rows < 1) continue;
+      std::fill(simd.begin(), simd.end(), std::uint8_t(0));
+      const ImageView<std::uint8_t> dst(simd.data(), width, rows, channels);
+      if (!fishproj::detail::sample_map_rows(src, x.data(), y.data(), border, dst, path)) continue;
+      for (int i = 0; i < width * rows * channels; ++i) {
+        ASSERT_EQ(portable[std::size_t(i)], simd[std::size_t(i)])
+            << "path " << int(path) << " rows of " << width << " point " << i / channels;
+      }
     }
   }
 }

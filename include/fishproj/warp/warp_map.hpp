@@ -175,6 +175,7 @@ void remap(const ImageView<const detail::Same<E>>& src, const WarpMap& map, cons
   detail::check_warp_images(src, dst, map.width, map.height, "remap");
   const std::array<E, 4> border = detail::border_elements<E>(options);
   const detail::SamplerPath path = detail::sampler_path<E>(src.channels, options.simd);
+  if (detail::sample_map_rows(src, map.x.data(), map.y.data(), border.data(), dst, path)) return;
   for (int v = 0; v < map.height; ++v) {
     const std::size_t at = std::size_t(v) * std::size_t(map.width);
     detail::sample_row(src, map.x.data() + at, map.y.data() + at, map.width, border.data(),

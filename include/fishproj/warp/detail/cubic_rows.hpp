@@ -29,6 +29,14 @@ struct RowCubics {
   const int* node = nullptr;
 };
 
+/// The points of one crop row for a row sampler: its cubics where they have coefficients, else
+/// two arrays of x and y.
+struct RowPoints {
+  RowCubics cubics;
+  const float* x = nullptr;
+  const float* y = nullptr;
+};
+
 #if FISHPROJ_HAVE_AVX512_SAMPLER
 
 // GCC 12 warns inside its own AVX-512 intrinsics (_mm512_undefined_*) once they are inlined:

@@ -4,13 +4,16 @@
 /// sixteen output pixels per step, with the arithmetic of sample_avx2.hpp (bit-identical to the
 /// portable bilinear_u8()). Chosen at run time like the AVX2 path. The points come from two
 /// arrays (Avx512Points) or, in the fused warp, from a row's cubics evaluated in the sampler
-/// (Avx512Cubics) one step ahead, so that the mapping's arithmetic runs while the previous
-/// step's gathers load.
+/// (Avx512Cubics). Steps are software-pipelined: the points of a step are computed two steps,
+/// and its gather offsets one step, before its gathers issue; rows sampled together
+/// (sample_rows_u8_avx512()) prefetch the input two rows ahead.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "fishproj/warp/detail/cubic_rows.hpp"
 #include "fishproj/warp/detail/sample.hpp"
@@ -154,14 +157,23 @@ class Avx512Sampler {
     fits_ = simd_sampler_fits<C>(src) ? 0xFFFF : 0;
   }
 
-  /// Output pixels [0, lanes) of out at the points (xf, yf); lanes is 16 when kFull.
+  /// One step's points converted into what its loads need.
+  struct Step {
+    __m512 xf, yf;        ///< the points (for the lanes on the image edge)
+    __m512i off, ax, ay;  ///< byte offsets of the top-left taps, 5-bit fractions
+    __mmask16 active, inside, outside;
+  };
+
+  /// The step of output pixels [0, lanes) at the points (xf, yf); lanes is 16 when kFull.
+  /// Prepared one step before its loads are issued: a gather waits for its offsets, and
+  /// computing them a step ahead keeps that wait off the critical path.
   template <bool kFull>
-  FISHPROJ_AVX512 __attribute__((always_inline)) inline void step(__m512 xf, __m512 yf, int lanes,
-                                                                  std::uint8_t* out) const {
-    const __mmask16 active = kFull ? 0xFFFF : __mmask16((1u << lanes) - 1);
-    const __m512i minus_one = _mm512_set1_epi32(-1);
-    const __mmask64 full_store = C == 4 ? ~__mmask64(0) : (__mmask64(1) << 48) - 1;
-    const __mmask64 store_mask = kFull ? full_store : full_store & bytes_of_lanes(active);
+  FISHPROJ_AVX512 __attribute__((always_inline)) inline Step prepare(__m512 xf, __m512 yf,
+                                                                     int lanes) const {
+    Step s;
+    s.xf = xf;
+    s.yf = yf;
+    s.active = kFull ? 0xFFFF : __mmask16((1u << lanes) - 1);
     // No clamp needed: an out-of-range or NaN product converts to INT_MIN, which fails the
     // inside test (and its lane is then not loaded).
     const __m512 k32 = _mm512_set1_ps(32.f);
@@ -169,43 +181,55 @@ class Avx512Sampler {
     const __m512i Y = _mm512_cvtps_epi32(_mm512_mul_ps(yf, k32));
     const __m512i x0 = _mm512_srai_epi32(X, 5), y0 = _mm512_srai_epi32(Y, 5);
     // Lanes whose 2x2 neighbourhood (and 8-byte loads) lie inside the image.
-    const __mmask16 inside = fits_ & active & _mm512_cmple_epu32_mask(x0, max_x0_) &
-                             _mm512_cmple_epu32_mask(y0, max_y0_);
-    __mmask16 outside = 0;
-    if (inside != active) {
+    s.inside = fits_ & s.active & _mm512_cmple_epu32_mask(x0, max_x0_) &
+               _mm512_cmple_epu32_mask(y0, max_y0_);
+    s.outside = 0;
+    if (s.inside != s.active) {
       // No tap of the pixel inside the image (the portable path's border case, NaN included):
       // x0 < -1, x0 >= width, y0 < -1 or y0 >= height.
-      outside = active &
-                (_mm512_cmplt_epi32_mask(x0, minus_one) | _mm512_cmpge_epi32_mask(x0, width_v_) |
-                 _mm512_cmplt_epi32_mask(y0, minus_one) | _mm512_cmpge_epi32_mask(y0, height_v_));
-      if (outside == active) {
-        _mm512_mask_storeu_epi8(out, store_mask, border_pixels_);
-        return;
-      }
+      const __m512i minus_one = _mm512_set1_epi32(-1);
+      s.outside = s.active &
+                  (_mm512_cmplt_epi32_mask(x0, minus_one) | _mm512_cmpge_epi32_mask(x0, width_v_) |
+                   _mm512_cmplt_epi32_mask(y0, minus_one) | _mm512_cmpge_epi32_mask(y0, height_v_));
     }
     const __m512i mask31 = _mm512_set1_epi32(31);
-    const __m512i ax = _mm512_and_si512(X, mask31), ay = _mm512_and_si512(Y, mask31);
+    s.ax = _mm512_and_si512(X, mask31);
+    s.ay = _mm512_and_si512(Y, mask31);
     const __m512i x0_bytes =
         C == 4 ? _mm512_slli_epi32(x0, 2) : _mm512_add_epi32(x0, _mm512_slli_epi32(x0, 1));
-    const __m512i off = _mm512_add_epi32(_mm512_mullo_epi32(y0, stride_v_), x0_bytes);
-    const __m256i off_a = _mm512_castsi512_si256(off), off_b = _mm512_extracti64x4_epi64(off, 1);
+    s.off = _mm512_add_epi32(_mm512_mullo_epi32(y0, stride_v_), x0_bytes);
+    return s;
+  }
+
+  /// Loads, blends and stores the pixels of a prepared step (prepare<kFull>()) into out.
+  template <bool kFull>
+  FISHPROJ_AVX512 __attribute__((always_inline)) inline void finish(const Step& s,
+                                                                    std::uint8_t* out) const {
+    const __mmask64 full_store = C == 4 ? ~__mmask64(0) : (__mmask64(1) << 48) - 1;
+    const __mmask64 store_mask = kFull ? full_store : full_store & bytes_of_lanes(s.active);
+    if (s.outside == s.active) {
+      _mm512_mask_storeu_epi8(out, store_mask, border_pixels_);
+      return;
+    }
+    const __m256i off_a = _mm512_castsi512_si256(s.off);
+    const __m256i off_b = _mm512_extracti64x4_epi64(s.off, 1);
     // Tap pairs, pixels 0..7 (a) and 8..15 (b), two per 128-bit lane; only inside lanes load.
     const std::uint8_t* base = src_.data;
     const std::uint8_t* below = base + src_.stride;
-    const __mmask8 in_a = __mmask8(inside), in_b = __mmask8(inside >> 8);
+    const __mmask8 in_a = __mmask8(s.inside), in_b = __mmask8(s.inside >> 8);
     const __m512i top_a = avx512_taps(base, off_a, in_a, pair_shuffle_);
     const __m512i top_b = avx512_taps(base, off_b, in_b, pair_shuffle_);
     const __m512i bottom_a = avx512_taps(below, off_a, in_a, pair_shuffle_);
     const __m512i bottom_b = avx512_taps(below, off_b, in_b, pair_shuffle_);
 
-    const __m512i wh = _mm512_permutex2var_epi32(th_lo_, ax, th_hi_);
+    const __m512i wh = _mm512_permutex2var_epi32(th_lo_, s.ax, th_hi_);
     const __m512i wh_a = _mm512_permutexvar_epi32(dup_a_, wh);
     const __m512i wh_b = _mm512_permutexvar_epi32(dup_b_, wh);
     const __m512i h0a = _mm512_maddubs_epi16(top_a, wh_a), h0b = _mm512_maddubs_epi16(top_b, wh_b);
     const __m512i h1a = _mm512_maddubs_epi16(bottom_a, wh_a);
     const __m512i h1b = _mm512_maddubs_epi16(bottom_b, wh_b);
 
-    const __m512i wv = _mm512_permutex2var_epi32(tv_lo_, ay, tv_hi_);
+    const __m512i wv = _mm512_permutex2var_epi32(tv_lo_, s.ay, tv_hi_);
     // Even pixels of a (0 2 4 6), odd (1 3 5 7), and the same for b (8 .. 15).
     const __m512i qa0 = avx512_vertical(h0a, h1a, false, _mm512_permutexvar_epi32(wv_a0_, wv));
     const __m512i qa1 = avx512_vertical(h0a, h1a, true, _mm512_permutexvar_epi32(wv_a1_, wv));
@@ -214,19 +238,44 @@ class Avx512Sampler {
     const __m512i packed =
         _mm512_packus_epi16(_mm512_packs_epi32(qa0, qa1), _mm512_packs_epi32(qb0, qb1));
     __m512i pixels = _mm512_permutexvar_epi8(out_permute_, packed);
-    if (outside != 0)
-      pixels = _mm512_mask_blend_epi8(bytes_of_lanes(outside), pixels, border_pixels_);
+    if (s.outside != 0)
+      pixels = _mm512_mask_blend_epi8(bytes_of_lanes(s.outside), pixels, border_pixels_);
     _mm512_mask_storeu_epi8(out, store_mask, pixels);
     // Lanes on the image edge (some taps inside, some outside): the portable path.
-    const unsigned edge = active & ~unsigned(inside | outside);
+    const unsigned edge = s.active & ~unsigned(s.inside | s.outside);
     if (edge != 0) {
       alignas(64) float xs[16], ys[16];
-      _mm512_store_ps(xs, xf);
-      _mm512_store_ps(ys, yf);
+      _mm512_store_ps(xs, s.xf);
+      _mm512_store_ps(ys, s.yf);
       for (unsigned e = edge; e != 0; e &= e - 1) {
         const int lane = __builtin_ctz(e);
         sample_span<C>(src_, xs, ys, lane, lane + 1, border_, out);
       }
+    }
+  }
+
+  /// \brief Prefetches the cache lines that step s's taps will reach two crop rows further
+  /// down, extrapolated from the taps of the same step one row up (previous[0 .. 16), which
+  /// then holds s's): gathers of scattered taps do not train the hardware prefetchers, and a
+  /// zoomed-out crop reads its input rows from beyond L2. `extrapolate` is false on the first row.
+  FISHPROJ_AVX512 __attribute__((always_inline)) inline void prefetch_below(
+      const Step& s, std::int32_t* previous, bool extrapolate) const {
+    const __m512i above = _mm512_loadu_si512(previous);
+    _mm512_storeu_si512(previous, s.off);
+    if (!extrapolate) return;
+    // off + 2 (off - above), lanes 0, 4, 8 and 12 (about a cache line apart when zoomed out).
+    const __m512i ahead = _mm512_sub_epi32(_mm512_add_epi32(s.off, _mm512_slli_epi32(s.off, 1)),
+                                           _mm512_slli_epi32(above, 1));
+    alignas(64) std::int32_t at[16];
+    _mm512_store_si512(at, ahead);
+    // Integer arithmetic: the lanes outside the image give arbitrary addresses, harmless to a
+    // prefetch.
+    const std::uintptr_t top = reinterpret_cast<std::uintptr_t>(src_.data);
+    const std::uintptr_t bottom = top + std::uintptr_t(src_.stride);
+    for (int lane = 0; lane < 16; lane += 4) {
+      const std::uintptr_t o = std::uintptr_t(std::intptr_t(at[lane]));
+      _mm_prefetch(reinterpret_cast<const char*>(top + o), _MM_HINT_T0);
+      _mm_prefetch(reinterpret_cast<const char*>(bottom + o), _MM_HINT_T0);
     }
   }
 
@@ -246,58 +295,90 @@ class Avx512Sampler {
   __mmask16 fits_;
 };
 
+/// The tap offsets of the previous crop row, per step, for Avx512Sampler::prefetch_below().
+class Avx512RowMemory {
+ public:
+  explicit Avx512RowMemory(int width) : offsets_(std::size_t(std::max(width, 0) + 15) / 16 * 16) {}
+  std::int32_t* step(int i) { return offsets_.data() + i; }
+  /// False until a row has been recorded.
+  bool filled = false;
+
+ private:
+  std::vector<std::int32_t> offsets_;
+};
+
 /// Samples pixels [0, n) of a row with `sampler`, at the points `points` gives, as
-/// sample_span<C>() would, sixteen at a time.
+/// sample_span<C>() would, sixteen at a time; `memory` (null: no prefetching) holds the previous
+/// row's tap offsets and receives this row's.
 template <int C, class Points>
 FISHPROJ_AVX512 __attribute__((always_inline)) inline void sample_points_with(
-    const Avx512Sampler<C>& sampler, const Points& points, int n, std::uint8_t* out) {
-  const auto lanes = [n](int i) { return __mmask16(n - i >= 16 ? 0xFFFFu : (1u << (n - i)) - 1); };
+    const Avx512Sampler<C>& sampler, const Points& points, int n, std::uint8_t* out,
+    Avx512RowMemory* memory = nullptr) {
   if (n <= 0) return;
-  // The points of each step are computed one step ahead, so that their arithmetic overlaps the
-  // previous step's loads.
+  const auto lanes = [n](int i) { return __mmask16(n - i >= 16 ? 0xFFFFu : (1u << (n - i)) - 1); };
+  const int last_i = (n - 1) / 16 * 16;
+  std::uint8_t* const end = out + std::ptrdiff_t(last_i) * C;  // the last step's pixels
+  const bool extrapolate = memory != nullptr && memory->filled;
+  alignas(64) std::int32_t scratch[16];
+  const auto previous = [&](int i) { return memory != nullptr ? memory->step(i) : scratch; };
   __m512 x, y;
   points(0, lanes(0), x, y);
-  int i = 0;
-  for (; i + 16 < n; i += 16) {
-    __m512 next_x, next_y;
-    points(i + 16, lanes(i + 16), next_x, next_y);
-    sampler.template step<true>(x, y, 16, out + std::ptrdiff_t(i) * C);
-    x = next_x;
-    y = next_y;
-  }
-  if (n - i == 16) {
-    sampler.template step<true>(x, y, 16, out + std::ptrdiff_t(i) * C);
+  if (n <= 16) {
+    if (n == 16) {
+      const auto only = sampler.template prepare<true>(x, y, 16);
+      sampler.prefetch_below(only, previous(0), extrapolate);
+      sampler.template finish<true>(only, end);
+    } else {
+      const auto only = sampler.template prepare<false>(x, y, n);
+      sampler.prefetch_below(only, previous(0), extrapolate);
+      sampler.template finish<false>(only, end);
+    }
   } else {
-    sampler.template step<false>(x, y, n - i, out + std::ptrdiff_t(i) * C);
+    // Three steps in flight: the points of step i + 2 are computed, step i + 1 is prepared,
+    // and step i loads and blends, so that each step's arithmetic overlaps earlier steps'
+    // loads (a gather waits for its offsets before later instructions issue).
+    auto current = sampler.template prepare<true>(x, y, 16);
+    points(16, lanes(16), x, y);
+    int i = 0;
+    for (; i + 32 < n; i += 16) {
+      const auto next = sampler.template prepare<true>(x, y, 16);
+      points(i + 32, lanes(i + 32), x, y);
+      sampler.prefetch_below(current, previous(i), extrapolate);
+      sampler.template finish<true>(current, out + std::ptrdiff_t(i) * C);
+      current = next;
+    }
+    // current is step i (full); (x, y) are the points of the last step, i + 16.
+    sampler.prefetch_below(current, previous(i), extrapolate);
+    if (n - i == 32) {
+      const auto last = sampler.template prepare<true>(x, y, 16);
+      sampler.template finish<true>(current, out + std::ptrdiff_t(i) * C);
+      sampler.prefetch_below(last, previous(last_i), extrapolate);
+      sampler.template finish<true>(last, end);
+    } else {
+      const auto last = sampler.template prepare<false>(x, y, n - i - 16);
+      sampler.template finish<true>(current, out + std::ptrdiff_t(i) * C);
+      sampler.prefetch_below(last, previous(last_i), extrapolate);
+      sampler.template finish<false>(last, end);
+    }
   }
+  if (memory != nullptr) memory->filled = true;
 }
 
-/// Samples pixels [0, n) of a row, at the points `points` gives, as sample_span<C>() would.
-/// \pre C is 3 or 4; src is a checked image of C channels.
-template <int C, class Points>
-FISHPROJ_AVX512 void sample_points_u8_avx512(const ImageView<const std::uint8_t>& src,
-                                             const Points& points, int n,
-                                             const std::uint8_t* border, std::uint8_t* out) {
-  sample_points_with(Avx512Sampler<C>(src, border), points, n, out);
-}
-
-/// \brief Samples every row v of dst (dst.width pixels) with one sampler: at the points of
-/// cubics(v) (a RowCubics) where it has coefficients, else at the points mapped(v, x, y)
-/// writes into x and y (dst.width floats each).
+/// \brief Samples every row v of dst (dst.width pixels) with one sampler at the points of
+/// rows(v) (a RowPoints), prefetching each row's input two rows ahead.
 /// \pre C is 3 or 4; src and dst are checked images of C channels.
-template <int C, class Cubics, class Mapped>
+template <int C, class Rows>
 FISHPROJ_AVX512 void sample_rows_u8_avx512(const ImageView<const std::uint8_t>& src,
-                                           const Cubics& cubics, const Mapped& mapped, float* x,
-                                           float* y, const std::uint8_t* border,
+                                           const Rows& rows, const std::uint8_t* border,
                                            const ImageView<std::uint8_t>& dst) {
   const Avx512Sampler<C> sampler(src, border);
+  Avx512RowMemory memory(dst.width);
   for (int v = 0; v < dst.height; ++v) {
-    const RowCubics row = cubics(v);
-    if (row.coefficients != nullptr) {
-      sample_points_with(sampler, Avx512Cubics{row}, dst.width, dst.row(v));
+    const RowPoints row = rows(v);
+    if (row.cubics.coefficients != nullptr) {
+      sample_points_with(sampler, Avx512Cubics{row.cubics}, dst.width, dst.row(v), &memory);
     } else {
-      mapped(v, x, y);
-      sample_points_with(sampler, Avx512Points{x, y}, dst.width, dst.row(v));
+      sample_points_with(sampler, Avx512Points{row.x, row.y}, dst.width, dst.row(v), &memory);
     }
   }
 }
@@ -307,7 +388,7 @@ template <int C>
 FISHPROJ_AVX512 void sample_span_u8_avx512(const ImageView<const std::uint8_t>& src,
                                            const float* xs, const float* ys, int n,
                                            const std::uint8_t* border, std::uint8_t* out) {
-  sample_points_u8_avx512<C>(src, Avx512Points{xs, ys}, n, border, out);
+  sample_points_with(Avx512Sampler<C>(src, border), Avx512Points{xs, ys}, n, out);
 }
 
 FISHPROJ_AVX512_END

@@ -4,6 +4,7 @@
 /// give the same values).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 
@@ -56,29 +57,54 @@ void sample_row(const ImageView<const E>& src, const float* x, const float* y, i
   with_channels(src.channels, [&](auto c) { sample_span<c()>(src, x, y, 0, n, border, out); });
 }
 
-/// \brief Samples every row v of dst where the path can (the AVX-512 one, 8-bit 3- and
-/// 4-channel images): at the points of mapper.row_cubics(v), evaluated inside the sampler, where
-/// it has coefficients, else at those of mapper.row(v, x, y) (x, y: dst.width floats each).
-/// False, with nothing written, for the other paths.
-template <class E, class Mapper>
-bool sample_mapped_rows(const ImageView<const E>& src, const Mapper& mapper, float* x, float* y,
-                        const E* border, const ImageView<E>& dst, SamplerPath path) {
+/// \brief Samples every row v of dst at the points rows(v) gives (a RowPoints) where the path
+/// can: the AVX-512 one, 8-bit 3- and 4-channel images. False, with nothing written and rows
+/// not called, for the other paths.
+template <class E, class Rows>
+bool sample_rows(const ImageView<const E>& src, const Rows& rows, const E* border,
+                 const ImageView<E>& dst, SamplerPath path) {
 #if FISHPROJ_HAVE_AVX512_SAMPLER
   if constexpr (std::is_same_v<E, std::uint8_t>) {
     if (path == SamplerPath::kAvx512 && (src.channels == 3 || src.channels == 4)) {
-      const auto cubics = [&](int v) { return mapper.row_cubics(v); };
-      const auto mapped = [&](int v, float* xs, float* ys) { mapper.row(v, xs, ys, nullptr); };
       if (src.channels == 3) {
-        sample_rows_u8_avx512<3>(src, cubics, mapped, x, y, border, dst);
+        sample_rows_u8_avx512<3>(src, rows, border, dst);
       } else {
-        sample_rows_u8_avx512<4>(src, cubics, mapped, x, y, border, dst);
+        sample_rows_u8_avx512<4>(src, rows, border, dst);
       }
       return true;
     }
   }
 #endif
-  (void)src, (void)mapper, (void)x, (void)y, (void)border, (void)dst, (void)path;
+  (void)src, (void)rows, (void)border, (void)dst, (void)path;
   return false;
+}
+
+/// As sample_rows(), at the points of mapper.row_cubics(v), evaluated inside the sampler, where
+/// it has coefficients, else at those of mapper.row(v, x, y) (x, y: dst.width floats each).
+template <class E, class Mapper>
+bool sample_mapped_rows(const ImageView<const E>& src, const Mapper& mapper, float* x, float* y,
+                        const E* border, const ImageView<E>& dst, SamplerPath path) {
+  return sample_rows(
+      src,
+      [&](int v) {
+        RowPoints row{mapper.row_cubics(v), x, y};
+        if (row.cubics.coefficients == nullptr) mapper.row(v, x, y, nullptr);
+        return row;
+      },
+      border, dst, path);
+}
+
+/// As sample_rows(), for the points of a map: row v at x + v * dst.width and y + v * dst.width.
+template <class E>
+bool sample_map_rows(const ImageView<const E>& src, const float* x, const float* y, const E* border,
+                     const ImageView<E>& dst, SamplerPath path) {
+  return sample_rows(
+      src,
+      [&](int v) {
+        const std::ptrdiff_t at = std::ptrdiff_t(v) * dst.width;
+        return RowPoints{RowCubics{}, x + at, y + at};
+      },
+      border, dst, path);
 }
 
 }  // namespace fishproj::detail
