@@ -97,8 +97,8 @@ class GridMapper {
   /// Fills group_tile_, tile_begin_, tile_end_ and row_smooth_ (the tables of row() and
   /// row_cubics()).
   void group_tables();
-  /// The patch of tile (i, j) at local coordinates s, t in [0, 1] (beyond: extrapolation).
-  Eigen::Matrix<T, 2, 1> patch(int i, int j, T s, T t) const;
+  /// The patch of tile (i, j) at the tile's centre.
+  Eigen::Matrix<T, 2, 1> centre(int i, int j) const;
   std::size_t node(int i, int j) const { return std::size_t(j) * nodes_u_.size() + i; }
   std::size_t tile(int i, int j) const { return std::size_t(j) * (nodes_u_.size() - 1) + i; }
 
@@ -114,31 +114,20 @@ class GridMapper {
   /// float: coefficient q = (c * 4 + m) * 4 + n of k^m t^n for coordinate c, of tile i at
   /// poly_[q * tiles_u_ + i] (interpolated tiles only). row_poly_: each tile's cubic in k along
   /// the current row, coefficient c * 4 + m at row_poly_[(c * 4 + m) * tiles_u_ + i]. column_:
-  /// per node column, the value and d/du of x and y as cubics in t.
+  /// per node column, the value and d/du of x and y as cubics in t (see tile_row_poly()).
   std::size_t tiles_u_ = 0;
   mutable int poly_row_ = -1;
   mutable std::vector<float> poly_, row_poly_;
-  mutable std::vector<std::array<T, 4>> column_;
+  mutable std::vector<T> column_;
+  std::vector<T> inverse_width_;  ///< per tile: 1 / (u_{i+1} - u_i)
   std::vector<std::uint8_t> node_valid_;
   std::vector<std::uint8_t> tile_smooth_;  ///< per tile: 1 = interpolate, 0 = map exactly
   /// Per 16-column group: its tile (empty when groups straddle tiles); per tile: its columns
   /// [begin, end) (the first and last tiles also take those beyond their nodes); per tile row:
   /// 1 when all its tiles are interpolated.
   std::vector<int> group_tile_, tile_begin_, tile_end_;
+  std::vector<int> row_tile_;  ///< per crop row: tile_row_of(v)
   std::vector<std::uint8_t> row_smooth_;
-};
-
-/// Cubic Hermite basis on [0, 1]: value weights (h0, h1) and derivative weights (g0, g1).
-template <class T>
-struct Hermite {
-  T h0, h1, g0, g1;
-  explicit Hermite(T t) {
-    const T t2 = t * t, t3 = t2 * t;
-    h0 = T(2) * t3 - T(3) * t2 + T(1);
-    h1 = T(3) * t2 - T(2) * t3;
-    g0 = t3 - T(2) * t2 + t;
-    g1 = t3 - t2;
-  }
 };
 
 /// Power-basis coefficients c0 + c1 x + c2 x^2 + c3 x^3 of the cubic with values f0, f1 and
@@ -178,7 +167,11 @@ GridMapper<Out, In>::GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_
   tiles_u_ = nodes_u_.size() - 1;
   poly_.assign(32 * tiles_u_, 0.f);
   row_poly_.assign(8 * tiles_u_, 0.f);
-  column_.resize(4 * nodes_u_.size());
+  column_.resize(16 * nodes_u_.size());
+  inverse_width_.resize(tiles_u_);
+  for (std::size_t i = 0; i < tiles_u_; ++i) {
+    inverse_width_[i] = T(1) / T(nodes_u_[i + 1] - nodes_u_[i]);
+  }
   group_tables();
 }
 
@@ -186,6 +179,8 @@ template <class Out, class In>
 void GridMapper<Out, In>::group_tables() {
   const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
   row_smooth_.assign(std::size_t(nv - 1), 0);
+  row_tile_.resize(std::size_t(std::max(height_, 0)));
+  for (int v = 0; v < height_; ++v) row_tile_[std::size_t(v)] = tile_row_of(T(v));
   for (int j = 0; j + 1 < nv; ++j) {
     bool smooth = true;
     for (int i = 0; i + 1 < nu; ++i) smooth = smooth && tile_smooth_[tile(i, j)];
@@ -277,33 +272,43 @@ template <class Out, class In>
 void GridMapper<Out, In>::tile_row_poly(int j) const {
   if (poly_row_ == j) return;
   poly_row_ = j;
-  const int nu = int(nodes_u_.size());
+  const std::size_t nu = nodes_u_.size(), tiles = tiles_u_;
   const T rv = T(1) / T(nodes_v_[j + 1] - nodes_v_[j]);
-  // Per node column, along t: the value F and d/du D of x and y as cubics in t.
-  for (int i = 0; i < nu; ++i) {
-    const Node& n0 = nodes_[node(i, j)];
-    const Node& n1 = nodes_[node(i, j + 1)];
-    for (int c = 0; c < 2; ++c) {
-      column_[std::size_t(4 * i + c)] = hermite_power(n0.f[c], n1.f[c], n0.fv[c], n1.fv[c], rv);
-      column_[std::size_t(4 * i + 2 + c)] =
-          hermite_power(n0.fu[c], n1.fu[c], n0.fuv[c], n1.fuv[c], rv);
+  // Per node column, along t: the value F and d/du D of x and y as cubics in t, power n of
+  // quantity q (F x, F y, D x, D y) at column_[(4 q + n) * nu + i].
+  for (std::size_t i = 0; i < nu; ++i) {
+    const Node& n0 = nodes_[node(int(i), j)];
+    const Node& n1 = nodes_[node(int(i), j + 1)];
+    for (std::size_t c = 0; c < 2; ++c) {
+      const auto f = hermite_power(n0.f[c], n1.f[c], n0.fv[c], n1.fv[c], rv);
+      const auto d = hermite_power(n0.fu[c], n1.fu[c], n0.fuv[c], n1.fuv[c], rv);
+      for (std::size_t n = 0; n < 4; ++n) {
+        column_[(4 * c + n) * nu + i] = f[n];
+        column_[(4 * (2 + c) + n) * nu + i] = d[n];
+      }
     }
   }
-  for (int i = 0; i + 1 < nu; ++i) {
-    if (!tile_smooth_[tile(i, j)]) continue;
-    // Along k, the cubic through F_l, F_r with slopes D_l, D_r, whose coefficients are linear
-    // in them: applied to each power of t.
-    const T ru = T(1) / T(nodes_u_[i + 1] - nodes_u_[i]);
-    for (int c = 0; c < 2; ++c) {
-      const auto& fl = column_[std::size_t(4 * i + c)];
-      const auto& fr = column_[std::size_t(4 * (i + 1) + c)];
-      const auto& dl = column_[std::size_t(4 * i + 2 + c)];
-      const auto& dr = column_[std::size_t(4 * (i + 1) + 2 + c)];
-      for (std::size_t n = 0; n < 4; ++n) {
-        const auto b = hermite_power(fl[n], fr[n], dl[n], dr[n], ru);
-        for (std::size_t m = 0; m < 4; ++m) {
-          poly_[((std::size_t(c) * 4 + m) * 4 + n) * tiles_u_ + std::size_t(i)] = float(b[m]);
-        }
+  // Along k, per tile, the cubic through F_l, F_r with slopes D_l, D_r, whose coefficients are
+  // linear in them: applied to each power of t, every tile of the row at once (the tiles mapped
+  // exactly get coefficients too, never used: their pixels are mapped over them).
+  const T* width = inverse_width_.data();
+  for (std::size_t c = 0; c < 2; ++c) {
+    for (std::size_t n = 0; n < 4; ++n) {
+      const T* F = column_.data() + (4 * c + n) * nu;
+      const T* D = column_.data() + (4 * (2 + c) + n) * nu;
+      // Power m of k at out[m * 4 * tiles + i].
+      float* __restrict out0 = poly_.data() + (c * 16 + n) * tiles;
+      float* __restrict out1 = out0 + 4 * tiles;
+      float* __restrict out2 = out1 + 4 * tiles;
+      float* __restrict out3 = out2 + 4 * tiles;
+      for (std::size_t i = 0; i < tiles; ++i) {
+        // hermite_power(F[i], F[i + 1], D[i], D[i + 1], width[i]), written out to vectorise.
+        const T f0 = F[i], f1 = F[i + 1], d0 = D[i], d1 = D[i + 1], r = width[i];
+        const T slope = (f1 - f0) * r;
+        out0[i] = float(f0);
+        out1[i] = float(d0);
+        out2[i] = float((T(3) * slope - T(2) * d0 - d1) * r);
+        out3[i] = float((d0 + d1 - T(2) * slope) * r * r);
       }
     }
   }
@@ -336,24 +341,24 @@ void GridMapper<Out, In>::cross_derivatives() {
 }
 
 template <class Out, class In>
-Eigen::Matrix<typename GridMapper<Out, In>::T, 2, 1> GridMapper<Out, In>::patch(int i, int j, T s,
-                                                                                T t) const {
+Eigen::Matrix<typename GridMapper<Out, In>::T, 2, 1> GridMapper<Out, In>::centre(int i,
+                                                                                 int j) const {
+  // The bicubic Hermite patch at s = t = 1/2, where the basis is h0 = h1 = 1/2 (values) and
+  // g0 = -g1 = 1/8 (derivatives, times the tile's side).
   const T hu = T(nodes_u_[i + 1] - nodes_u_[i]), hv = T(nodes_v_[j + 1] - nodes_v_[j]);
   const Node& n00 = nodes_[node(i, j)];
   const Node& n10 = nodes_[node(i + 1, j)];
   const Node& n01 = nodes_[node(i, j + 1)];
   const Node& n11 = nodes_[node(i + 1, j + 1)];
-  const Hermite<T> bs(s), bt(t);
+  const T half(0.5), eighth(0.125);
   Eigen::Matrix<T, 2, 1> r;
   for (int c = 0; c < 2; ++c) {
     // Along v on both vertical edges (value and d/du), then along u between them.
-    const T fl = bt.h0 * n00.f[c] + bt.h1 * n01.f[c] + hv * (bt.g0 * n00.fv[c] + bt.g1 * n01.fv[c]);
-    const T fr = bt.h0 * n10.f[c] + bt.h1 * n11.f[c] + hv * (bt.g0 * n10.fv[c] + bt.g1 * n11.fv[c]);
-    const T dl =
-        bt.h0 * n00.fu[c] + bt.h1 * n01.fu[c] + hv * (bt.g0 * n00.fuv[c] + bt.g1 * n01.fuv[c]);
-    const T dr =
-        bt.h0 * n10.fu[c] + bt.h1 * n11.fu[c] + hv * (bt.g0 * n10.fuv[c] + bt.g1 * n11.fuv[c]);
-    r[c] = bs.h0 * fl + bs.h1 * fr + hu * (bs.g0 * dl + bs.g1 * dr);
+    const T fl = half * (n00.f[c] + n01.f[c]) + hv * eighth * (n00.fv[c] - n01.fv[c]);
+    const T fr = half * (n10.f[c] + n11.f[c]) + hv * eighth * (n10.fv[c] - n11.fv[c]);
+    const T dl = half * (n00.fu[c] + n01.fu[c]) + hv * eighth * (n00.fuv[c] - n01.fuv[c]);
+    const T dr = half * (n10.fu[c] + n11.fu[c]) + hv * eighth * (n10.fuv[c] - n11.fuv[c]);
+    r[c] = half * (fl + fr) + hu * eighth * (dl - dr);
   }
   return r;
 }
@@ -391,7 +396,7 @@ bool GridMapper<Out, In>::check_tiles(double max_error_px, bool last) {
     bool all_pass = true;
     for (std::size_t k = 0; k < n; ++k) {
       const int i = ti[which[k]], j = tj[which[k]];
-      const Eigen::Matrix<T, 2, 1> p = patch(i, j, T(0.5), T(0.5));
+      const Eigen::Matrix<T, 2, 1> p = centre(i, j);
       const T dx = p.x() - x[k], dy = p.y() - y[k];  // squared distance: NaN fails
       const bool pass = ok[k] && dx * dx + dy * dy <= limit2;
       tile_smooth_[tile(i, j)] = pass ? 1 : 0;
@@ -476,7 +481,7 @@ void GridMapper<Out, In>::row_coefficients(int j, T vv) const {
 template <class Out, class In>
 RowCubics GridMapper<Out, In>::row_cubics(int v) const {
   if (group_tile_.empty()) return {};
-  const int j = tile_row_of(T(v));
+  const int j = v >= 0 && v < height_ ? row_tile_[std::size_t(v)] : tile_row_of(T(v));
   if (!row_smooth_[std::size_t(j)]) return {};
   row_coefficients(j, T(v));
   return {row_poly_.data(), tiles_u_, group_tile_.data(), nodes_u_.data()};
