@@ -112,9 +112,9 @@ class GridMapper {
   /// row()'s scratch, sized once (a mapper serves one thread). poly_: the patches of tile row
   /// poly_row_ re-expanded as bicubics in local pixel offsets (k = u - u_i, t = v - v_j), in
   /// float: coefficient q = (c * 4 + m) * 4 + n of k^m t^n for coordinate c, of tile i at
-  /// poly_[q * tiles_u_ + i] (interpolated tiles only). row_poly_: each tile's cubic in k along
-  /// the current row, coefficient c * 4 + m at row_poly_[(c * 4 + m) * tiles_u_ + i]. column_:
-  /// per node column, the value and d/du of x and y as cubics in t (see tile_row_poly()).
+  /// poly_[q * tiles_u_ + i] (used for interpolated tiles only). row_poly_: each tile's cubic in k
+  /// along the current row, coefficient c * 4 + m at row_poly_[(c * 4 + m) * tiles_u_ + i].
+  /// column_: per node column, the value and d/du of x and y as cubics in t (see tile_row_poly()).
   std::size_t tiles_u_ = 0;
   mutable int poly_row_ = -1;
   mutable std::vector<float> poly_, row_poly_;
