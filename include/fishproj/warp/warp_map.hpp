@@ -121,6 +121,16 @@ void check_crop_size(const CropCamera<T>& crop, const char* what) {
   }
 }
 
+/// valid[u] = 255 where valid[u] is set and (x[u], y[u]) lies in [-0.5, max_x] x [-0.5, max_y],
+/// else 0 (NaN included). Restrict pointers and & instead of &&, so that the loop vectorises.
+inline void mark_on_image(const float* __restrict x, const float* __restrict y,
+                          std::uint8_t* __restrict valid, int n, float max_x, float max_y) {
+  for (int u = 0; u < n; ++u) {
+    const bool on_image = (x[u] >= -0.5f) & (x[u] <= max_x) & (y[u] >= -0.5f) & (y[u] <= max_y);
+    valid[u] = (valid[u] != 0) & on_image ? 255 : 0;
+  }
+}
+
 }  // namespace detail
 
 template <class T, class InputCamera>
@@ -155,10 +165,7 @@ void fill_warp_map(WarpMap& map, const CropCamera<T>& crop, const InputCamera& i
       float* y = map.y.data() + at;
       std::uint8_t* ok = map.valid.data() + at;
       mapper.row(v, x, y, ok);
-      for (int u = 0; u < crop.width; ++u) {
-        const bool on_image = x[u] >= -0.5f && x[u] <= max_x && y[u] >= -0.5f && y[u] <= max_y;
-        ok[u] = ok[u] && on_image ? 255 : 0;
-      }
+      detail::mark_on_image(x, y, ok, crop.width, max_x, max_y);
     }
   });
 }
