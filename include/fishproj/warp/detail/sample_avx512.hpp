@@ -336,7 +336,7 @@ FISHPROJ_AVX512 __attribute__((always_inline)) inline void sample_points_with(
   } else {
     // Three steps in flight: the points of step i + 2 are computed, step i + 1 is prepared,
     // and step i loads and blends, so that each step's arithmetic overlaps earlier steps'
-    // loads (a gather waits for its offsets before later instructions issue).
+    // loads (measured: gathers whose offsets are computed right before them stall the loop).
     auto current = sampler.template prepare<true>(x, y, 16);
     points(16, lanes(16), x, y);
     int i = 0;
