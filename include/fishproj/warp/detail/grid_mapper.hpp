@@ -302,13 +302,11 @@ void GridMapper<Out, In>::tile_row_poly(int j) const {
       float* __restrict out2 = out1 + 4 * tiles;
       float* __restrict out3 = out2 + 4 * tiles;
       for (std::size_t i = 0; i < tiles; ++i) {
-        // hermite_power(F[i], F[i + 1], D[i], D[i + 1], width[i]), written out to vectorise.
-        const T f0 = F[i], f1 = F[i + 1], d0 = D[i], d1 = D[i + 1], r = width[i];
-        const T slope = (f1 - f0) * r;
-        out0[i] = float(f0);
-        out1[i] = float(d0);
-        out2[i] = float((T(3) * slope - T(2) * d0 - d1) * r);
-        out3[i] = float((d0 + d1 - T(2) * slope) * r * r);
+        const auto b = hermite_power(F[i], F[i + 1], D[i], D[i + 1], width[i]);
+        out0[i] = float(b[0]);
+        out1[i] = float(b[1]);
+        out2[i] = float(b[2]);
+        out3[i] = float(b[3]);
       }
     }
   }

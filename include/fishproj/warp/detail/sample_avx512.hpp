@@ -119,6 +119,20 @@ struct Avx512Cubics {
   }
 };
 
+/// The tap offsets of the previous crop row, per 16-pixel step, for
+/// Avx512Sampler::prefetch_below().
+class Avx512RowMemory {
+ public:
+  explicit Avx512RowMemory(int width) : offsets_(std::size_t(std::max(width, 0) + 15) / 16 * 16) {}
+  /// The offsets of the step at pixel i (a multiple of 16).
+  std::int32_t* step(int i) { return offsets_.data() + i; }
+  /// False until a row has been recorded.
+  bool filled = false;
+
+ private:
+  std::vector<std::int32_t> offsets_;
+};
+
 /// The AVX-512 sampler of one image: its constants, and one step of sixteen pixels.
 template <int C>
 class Avx512Sampler {
@@ -254,15 +268,18 @@ class Avx512Sampler {
     }
   }
 
-  /// \brief Prefetches the cache lines that step s's taps will reach two crop rows further
-  /// down, extrapolated from the taps of the same step one row up (previous[0 .. 16), which
-  /// then holds s's): gathers of scattered taps do not train the hardware prefetchers, and a
-  /// zoomed-out crop reads its input rows from beyond L2. `extrapolate` is false on the first row.
-  FISHPROJ_AVX512 __attribute__((always_inline)) inline void prefetch_below(
-      const Step& s, std::int32_t* previous, bool extrapolate) const {
+  /// \brief Prefetches the cache lines that the taps of step s (at pixel i) will reach two crop
+  /// rows further down, extrapolated from the same step one row up, whose offsets `memory`
+  /// holds (and then holds s's): a zoomed-out crop reads its input rows from beyond L2, and the
+  /// hardware prefetchers miss these scattered taps. Null memory: no prefetching.
+  FISHPROJ_AVX512 __attribute__((always_inline)) inline void prefetch_below(const Step& s,
+                                                                            Avx512RowMemory* memory,
+                                                                            int i) const {
+    if (memory == nullptr) return;
+    std::int32_t* previous = memory->step(i);
     const __m512i above = _mm512_loadu_si512(previous);
     _mm512_storeu_si512(previous, s.off);
-    if (!extrapolate) return;
+    if (!memory->filled) return;
     // off + 2 (off - above), lanes 0, 4, 8 and 12 (about a cache line apart when zoomed out).
     const __m512i ahead = _mm512_sub_epi32(_mm512_add_epi32(s.off, _mm512_slli_epi32(s.off, 1)),
                                            _mm512_slli_epi32(above, 1));
@@ -277,6 +294,16 @@ class Avx512Sampler {
       _mm_prefetch(reinterpret_cast<const char*>(top + o), _MM_HINT_T0);
       _mm_prefetch(reinterpret_cast<const char*>(bottom + o), _MM_HINT_T0);
     }
+  }
+
+  /// prefetch_below() and finish() of the step at pixel i of the row at out.
+  template <bool kFull>
+  FISHPROJ_AVX512 __attribute__((always_inline)) inline void complete(const Step& s,
+                                                                      Avx512RowMemory* memory,
+                                                                      int i,
+                                                                      std::uint8_t* out) const {
+    prefetch_below(s, memory, i);
+    finish<kFull>(s, out + std::ptrdiff_t(i) * C);
   }
 
  private:
@@ -295,18 +322,6 @@ class Avx512Sampler {
   __mmask16 fits_;
 };
 
-/// The tap offsets of the previous crop row, per step, for Avx512Sampler::prefetch_below().
-class Avx512RowMemory {
- public:
-  explicit Avx512RowMemory(int width) : offsets_(std::size_t(std::max(width, 0) + 15) / 16 * 16) {}
-  std::int32_t* step(int i) { return offsets_.data() + i; }
-  /// False until a row has been recorded.
-  bool filled = false;
-
- private:
-  std::vector<std::int32_t> offsets_;
-};
-
 /// Samples pixels [0, n) of a row with `sampler`, at the points `points` gives, as
 /// sample_span<C>() would, sixteen at a time; `memory` (null: no prefetching) holds the previous
 /// row's tap offsets and receives this row's.
@@ -316,23 +331,12 @@ FISHPROJ_AVX512 __attribute__((always_inline)) inline void sample_points_with(
     Avx512RowMemory* memory = nullptr) {
   if (n <= 0) return;
   const auto lanes = [n](int i) { return __mmask16(n - i >= 16 ? 0xFFFFu : (1u << (n - i)) - 1); };
-  const int last_i = (n - 1) / 16 * 16;
-  std::uint8_t* const end = out + std::ptrdiff_t(last_i) * C;  // the last step's pixels
-  const bool extrapolate = memory != nullptr && memory->filled;
-  alignas(64) std::int32_t scratch[16];
-  const auto previous = [&](int i) { return memory != nullptr ? memory->step(i) : scratch; };
   __m512 x, y;
   points(0, lanes(0), x, y);
-  if (n <= 16) {
-    if (n == 16) {
-      const auto only = sampler.template prepare<true>(x, y, 16);
-      sampler.prefetch_below(only, previous(0), extrapolate);
-      sampler.template finish<true>(only, end);
-    } else {
-      const auto only = sampler.template prepare<false>(x, y, n);
-      sampler.prefetch_below(only, previous(0), extrapolate);
-      sampler.template finish<false>(only, end);
-    }
+  if (n == 16) {
+    sampler.template complete<true>(sampler.template prepare<true>(x, y, 16), memory, 0, out);
+  } else if (n < 16) {
+    sampler.template complete<false>(sampler.template prepare<false>(x, y, n), memory, 0, out);
   } else {
     // Three steps in flight: the points of step i + 2 are computed, step i + 1 is prepared,
     // and step i loads and blends, so that each step's arithmetic overlaps earlier steps'
@@ -343,22 +347,18 @@ FISHPROJ_AVX512 __attribute__((always_inline)) inline void sample_points_with(
     for (; i + 32 < n; i += 16) {
       const auto next = sampler.template prepare<true>(x, y, 16);
       points(i + 32, lanes(i + 32), x, y);
-      sampler.prefetch_below(current, previous(i), extrapolate);
-      sampler.template finish<true>(current, out + std::ptrdiff_t(i) * C);
+      sampler.template complete<true>(current, memory, i, out);
       current = next;
     }
     // current is step i (full); (x, y) are the points of the last step, i + 16.
-    sampler.prefetch_below(current, previous(i), extrapolate);
     if (n - i == 32) {
       const auto last = sampler.template prepare<true>(x, y, 16);
-      sampler.template finish<true>(current, out + std::ptrdiff_t(i) * C);
-      sampler.prefetch_below(last, previous(last_i), extrapolate);
-      sampler.template finish<true>(last, end);
+      sampler.template complete<true>(current, memory, i, out);
+      sampler.template complete<true>(last, memory, i + 16, out);
     } else {
       const auto last = sampler.template prepare<false>(x, y, n - i - 16);
-      sampler.template finish<true>(current, out + std::ptrdiff_t(i) * C);
-      sampler.prefetch_below(last, previous(last_i), extrapolate);
-      sampler.template finish<false>(last, end);
+      sampler.template complete<true>(current, memory, i, out);
+      sampler.template complete<false>(last, memory, i + 16, out);
     }
   }
   if (memory != nullptr) memory->filled = true;
