@@ -88,6 +88,9 @@ class GridMapper {
   bool build(int step, double max_error_px, bool last);
   void cross_derivatives();
   bool check_tiles(double max_error_px, bool last);
+  /// Checks the candidate tiles [first, last) of scratch_.ti / tj at their centres and marks
+  /// them; true when all pass.
+  bool check_candidates(std::size_t first, std::size_t last, T limit2);
   /// Fills poly_ with the patches of tile row j (when it holds another).
   void tile_row_poly(int j) const;
   /// The tile row holding crop row vv (the edge tiles extrapolate beyond the outer nodes).
@@ -97,8 +100,8 @@ class GridMapper {
   /// Fills group_tile_, tile_begin_, tile_end_ and row_smooth_ (the tables of row() and
   /// row_cubics()).
   void group_tables();
-  /// The patch of tile (i, j) at the tile's centre.
-  Eigen::Matrix<T, 2, 1> centre(int i, int j) const;
+  /// The patch of tile (i, j) at the tile's centre, into (x, y).
+  void centre(int i, int j, T& x, T& y) const;
   std::size_t node(int i, int j) const { return std::size_t(j) * nodes_u_.size() + i; }
   std::size_t tile(int i, int j) const { return std::size_t(j) * (nodes_u_.size() - 1) + i; }
 
@@ -128,6 +131,16 @@ class GridMapper {
   std::vector<int> group_tile_, tile_begin_, tile_end_;
   std::vector<int> row_tile_;  ///< per crop row: tile_row_of(v)
   std::vector<std::uint8_t> row_smooth_;
+  /// The buffers of the build (grid refinements and tile checks) and of the exact spans of
+  /// row(), kept so that a crop allocates them once.
+  struct Scratch {
+    MapExactScratch<T> map;
+    std::vector<T> u, v, x, y, jacobian;
+    std::vector<std::uint8_t> ok;
+    std::vector<std::size_t> todo;
+    std::vector<int> ti, tj;
+  };
+  mutable Scratch scratch_;
 };
 
 /// Power-basis coefficients c0 + c1 x + c2 x^2 + c3 x^3 of the cubic with values f0, f1 and
@@ -143,6 +156,7 @@ std::array<T, 4> hermite_power(T f0, T f1, T d0, T d1, T r) {
 template <class Out, class In>
 std::vector<int> GridMapper<Out, In>::node_positions(int size, int step) {
   std::vector<int> nodes;
+  nodes.reserve(std::size_t(std::max(size, 0) / step + 2));
   for (int p = 0; p < size - 1; p += step) nodes.push_back(p);
   nodes.push_back(std::max(size - 1, 1));  // a 1-pixel crop still gets a tile of width 1
   return nodes;
@@ -180,7 +194,11 @@ void GridMapper<Out, In>::group_tables() {
   const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
   row_smooth_.assign(std::size_t(nv - 1), 0);
   row_tile_.resize(std::size_t(std::max(height_, 0)));
-  for (int v = 0; v < height_; ++v) row_tile_[std::size_t(v)] = tile_row_of(T(v));
+  // tile_row_of(v) for every row, by one walk down the nodes.
+  for (int v = 0, j = 0; v < height_; ++v) {
+    while (j + 2 < nv && nodes_v_[std::size_t(j) + 1] <= v) ++j;
+    row_tile_[std::size_t(v)] = j;
+  }
   for (int j = 0; j + 1 < nv; ++j) {
     bool smooth = true;
     for (int i = 0; i + 1 < nu; ++i) smooth = smooth && tile_smooth_[tile(i, j)];
@@ -193,6 +211,7 @@ void GridMapper<Out, In>::group_tables() {
     tile_end_[std::size_t(i)] = i + 2 == nu ? width_ : nodes_u_[std::size_t(i) + 1];
   }
   group_tile_.clear();
+  group_tile_.reserve(std::size_t(std::max(width_, 0) + 15) / 16);
   if (exact_) return;
   std::size_t i = 0;
   for (int u = 0; u < width_; u += 16) {
@@ -230,11 +249,13 @@ bool GridMapper<Out, In>::build(int step, double max_error_px, bool last) {
   const std::size_t n = nu * nv;
   nodes_.resize(n);
   node_valid_.resize(n);
-  std::vector<std::size_t> todo;
-  std::vector<T> u, v;
-  todo.reserve(n);
-  u.reserve(n);
-  v.reserve(n);
+  Scratch& sc = scratch_;
+  sc.todo.clear();
+  sc.u.clear();
+  sc.v.clear();
+  sc.todo.reserve(n);
+  sc.u.reserve(n);
+  sc.v.reserve(n);
   for (std::size_t j = 0; j < nv; ++j) {
     for (std::size_t i = 0; i < nu; ++i) {
       const std::size_t k = node(int(i), int(j));
@@ -244,25 +265,27 @@ bool GridMapper<Out, In>::build(int step, double max_error_px, bool last) {
         node_valid_[k] = old_valid[from];
         continue;
       }
-      todo.push_back(k);
-      u.push_back(T(nodes_u_[i]));
-      v.push_back(T(nodes_v_[j]));
+      sc.todo.push_back(k);
+      sc.u.push_back(T(nodes_u_[i]));
+      sc.v.push_back(T(nodes_v_[j]));
     }
   }
-  const std::size_t m = todo.size();
-  std::vector<T> x(m + 1), y(m + 1), jacobian(4 * m + 4);
-  std::vector<std::uint8_t> ok(m + 1);
-  map_exact(out_, R_cam_crop_, in_, int(m), u.data(), v.data(), x.data(), y.data(), ok.data(),
-            jacobian.data());
+  const std::size_t m = sc.todo.size();
+  sc.x.resize(m + 1);
+  sc.y.resize(m + 1);
+  sc.jacobian.resize(4 * m + 4);
+  sc.ok.resize(m + 1);
+  map_exact(out_, R_cam_crop_, in_, int(m), sc.u.data(), sc.v.data(), sc.x.data(), sc.y.data(),
+            sc.ok.data(), sc.jacobian.data(), &sc.map);
   for (std::size_t q = 0; q < m; ++q) {
-    Node& nd = nodes_[todo[q]];
-    nd.f[0] = x[q];
-    nd.f[1] = y[q];
-    nd.fu[0] = jacobian[4 * q];
-    nd.fv[0] = jacobian[4 * q + 1];
-    nd.fu[1] = jacobian[4 * q + 2];
-    nd.fv[1] = jacobian[4 * q + 3];
-    node_valid_[todo[q]] = ok[q];
+    Node& nd = nodes_[sc.todo[q]];
+    nd.f[0] = sc.x[q];
+    nd.f[1] = sc.y[q];
+    nd.fu[0] = sc.jacobian[4 * q];
+    nd.fv[0] = sc.jacobian[4 * q + 1];
+    nd.fu[1] = sc.jacobian[4 * q + 2];
+    nd.fv[1] = sc.jacobian[4 * q + 3];
+    node_valid_[sc.todo[q]] = sc.ok[q];
   }
   cross_derivatives();
   return check_tiles(max_error_px, last);
@@ -316,40 +339,48 @@ template <class Out, class In>
 void GridMapper<Out, In>::cross_derivatives() {
   // d2/dudv from differences of the exact first derivatives: the mean of d(fu)/dv and
   // d(fv)/du, each central inside the grid and one-sided at its edges (0 where a neighbour is
-  // invalid: such a node's tiles are mapped exactly anyway).
+  // invalid: such a node's tiles are mapped exactly anyway). Both coordinates and both
+  // differences of a node at once: one 4-wide division (the same quotients as one by one).
+  using Quad = Eigen::Array<T, 4, 1>;
   const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
-  const auto diff = [&](int i0, int j0, int i1, int j1, bool of_fu, int c, T h) {
-    if (!node_valid_[node(i0, j0)] || !node_valid_[node(i1, j1)]) return T(0);
-    const Node& a = nodes_[node(i0, j0)];
-    const Node& b = nodes_[node(i1, j1)];
-    return of_fu ? (b.fu[c] - a.fu[c]) / h : (b.fv[c] - a.fv[c]) / h;
-  };
   for (int j = 0; j < nv; ++j) {
+    const int j0 = std::max(j - 1, 0), j1 = std::min(j + 1, nv - 1);
+    const T hv = T(nodes_v_[std::size_t(j1)] - nodes_v_[std::size_t(j0)]);
     for (int i = 0; i < nu; ++i) {
       const int i0 = std::max(i - 1, 0), i1 = std::min(i + 1, nu - 1);
-      const int j0 = std::max(j - 1, 0), j1 = std::min(j + 1, nv - 1);
-      const T hu = T(nodes_u_[i1] - nodes_u_[i0]), hv = T(nodes_v_[j1] - nodes_v_[j0]);
-      for (int c = 0; c < 2; ++c) {
-        const T a = nv > 1 ? diff(i, j0, i, j1, true, c, hv) : T(0);
-        const T b = nu > 1 ? diff(i0, j, i1, j, false, c, hu) : T(0);
-        nodes_[node(i, j)].fuv[c] = (a + b) / T(2);
-      }
+      const T hu = T(nodes_u_[std::size_t(i1)] - nodes_u_[std::size_t(i0)]);
+      const Node& below = nodes_[node(i, j0)];
+      const Node& above = nodes_[node(i, j1)];
+      const Node& left = nodes_[node(i0, j)];
+      const Node& right = nodes_[node(i1, j)];
+      const bool use_v = nv > 1 && node_valid_[node(i, j0)] && node_valid_[node(i, j1)];
+      const bool use_u = nu > 1 && node_valid_[node(i0, j)] && node_valid_[node(i1, j)];
+      const Quad difference(above.fu[0] - below.fu[0], above.fu[1] - below.fu[1],
+                            right.fv[0] - left.fv[0], right.fv[1] - left.fv[1]);
+      // An unused difference divides by 1 (its step may be 0) and is dropped.
+      const Quad step(use_v ? hv : T(1), use_v ? hv : T(1), use_u ? hu : T(1), use_u ? hu : T(1));
+      const Quad d = difference / step;
+      const T a0 = use_v ? d[0] : T(0), a1 = use_v ? d[1] : T(0);
+      const T b0 = use_u ? d[2] : T(0), b1 = use_u ? d[3] : T(0);
+      Node& nd = nodes_[node(i, j)];
+      nd.fuv[0] = (a0 + b0) / T(2);
+      nd.fuv[1] = (a1 + b1) / T(2);
     }
   }
 }
 
 template <class Out, class In>
-Eigen::Matrix<typename GridMapper<Out, In>::T, 2, 1> GridMapper<Out, In>::centre(int i,
-                                                                                 int j) const {
+void GridMapper<Out, In>::centre(int i, int j, T& x, T& y) const {
   // The bicubic Hermite patch at s = t = 1/2, where the basis is h0 = h1 = 1/2 (values) and
   // g0 = -g1 = 1/8 (derivatives, times the tile's side).
-  const T hu = T(nodes_u_[i + 1] - nodes_u_[i]), hv = T(nodes_v_[j + 1] - nodes_v_[j]);
+  const T hu = T(nodes_u_[std::size_t(i) + 1] - nodes_u_[std::size_t(i)]);
+  const T hv = T(nodes_v_[std::size_t(j) + 1] - nodes_v_[std::size_t(j)]);
   const Node& n00 = nodes_[node(i, j)];
   const Node& n10 = nodes_[node(i + 1, j)];
   const Node& n01 = nodes_[node(i, j + 1)];
   const Node& n11 = nodes_[node(i + 1, j + 1)];
   const T half(0.5), eighth(0.125);
-  Eigen::Matrix<T, 2, 1> r;
+  T r[2];
   for (int c = 0; c < 2; ++c) {
     // Along v on both vertical edges (value and d/du), then along u between them.
     const T fl = half * (n00.f[c] + n01.f[c]) + hv * eighth * (n00.fv[c] - n01.fv[c]);
@@ -358,64 +389,72 @@ Eigen::Matrix<typename GridMapper<Out, In>::T, 2, 1> GridMapper<Out, In>::centre
     const T dr = half * (n10.fu[c] + n11.fu[c]) + hv * eighth * (n10.fuv[c] - n11.fuv[c]);
     r[c] = half * (fl + fr) + hu * eighth * (dl - dr);
   }
-  return r;
+  x = r[0];
+  y = r[1];
+}
+
+template <class Out, class In>
+bool GridMapper<Out, In>::check_candidates(std::size_t first, std::size_t last, T limit2) {
+  Scratch& sc = scratch_;
+  const std::size_t n = last - first;
+  sc.u.resize(n + 1);
+  sc.v.resize(n + 1);
+  sc.x.resize(n + 1);
+  sc.y.resize(n + 1);
+  sc.ok.resize(n + 1);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = std::size_t(sc.ti[first + k]), j = std::size_t(sc.tj[first + k]);
+    sc.u[k] = T(nodes_u_[i] + nodes_u_[i + 1]) / T(2);
+    sc.v[k] = T(nodes_v_[j] + nodes_v_[j + 1]) / T(2);
+  }
+  map_exact(out_, R_cam_crop_, in_, int(n), sc.u.data(), sc.v.data(), sc.x.data(), sc.y.data(),
+            sc.ok.data(), static_cast<T*>(nullptr), &sc.map);
+  bool all_pass = true;
+  for (std::size_t k = 0; k < n; ++k) {
+    const int i = sc.ti[first + k], j = sc.tj[first + k];
+    T px, py;
+    centre(i, j, px, py);
+    const T dx = px - sc.x[k], dy = py - sc.y[k];  // squared distance: NaN fails
+    const bool pass = (sc.ok[k] != 0) & (dx * dx + dy * dy <= limit2);
+    tile_smooth_[tile(i, j)] = pass ? 1 : 0;
+    all_pass = all_pass & pass;
+  }
+  return all_pass;
 }
 
 template <class Out, class In>
 bool GridMapper<Out, In>::check_tiles(double max_error_px, bool last) {
   const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
-  const std::size_t tiles = std::size_t(nu - 1) * std::size_t(nv - 1);
-  // The tiles with valid corners, each checked at its centre.
-  std::vector<int> ti, tj;
-  ti.reserve(tiles);
-  tj.reserve(tiles);
+  // The tiles with valid corners, each checked at its centre. A grid that may still be
+  // refined has its corner tiles and the middle one (where the mapping bends most, or at the
+  // box) checked first, at the front of the list, and no further checks when one of them
+  // fails.
+  Scratch& sc = scratch_;
+  sc.ti.clear();
+  sc.tj.clear();
+  sc.ti.reserve(std::size_t(nu - 1) * std::size_t(nv - 1));
+  sc.tj.reserve(std::size_t(nu - 1) * std::size_t(nv - 1));
+  std::size_t probes = 0;
   for (int j = 0; j + 1 < nv; ++j) {
     for (int i = 0; i + 1 < nu; ++i) {
-      if (node_valid_[node(i, j)] && node_valid_[node(i + 1, j)] && node_valid_[node(i, j + 1)] &&
-          node_valid_[node(i + 1, j + 1)]) {
-        ti.push_back(i);
-        tj.push_back(j);
+      if (!(node_valid_[node(i, j)] && node_valid_[node(i + 1, j)] && node_valid_[node(i, j + 1)] &&
+            node_valid_[node(i + 1, j + 1)])) {
+        continue;
+      }
+      sc.ti.push_back(i);
+      sc.tj.push_back(j);
+      const bool edge_u = i == 0 || i == nu - 2, edge_v = j == 0 || j == nv - 2;
+      const bool middle = i == (nu - 2) / 2 && j == (nv - 2) / 2;
+      if (!last && ((edge_u && edge_v) || middle)) {
+        std::swap(sc.ti[probes], sc.ti.back());
+        std::swap(sc.tj[probes], sc.tj.back());
+        ++probes;
       }
     }
   }
   const T limit2 = T(max_error_px) * T(max_error_px);
-  // Checks the candidates `which` (indices into ti, tj) and marks their tiles; true when all
-  // pass.
-  const auto check = [&](const std::vector<std::size_t>& which) {
-    const std::size_t n = which.size();
-    std::vector<T> u(n + 1), v(n + 1), x(n + 1), y(n + 1);
-    std::vector<std::uint8_t> ok(n + 1);
-    for (std::size_t k = 0; k < n; ++k) {
-      const int i = ti[which[k]], j = tj[which[k]];
-      u[k] = T(nodes_u_[i] + nodes_u_[i + 1]) / T(2);
-      v[k] = T(nodes_v_[j] + nodes_v_[j + 1]) / T(2);
-    }
-    map_exact(out_, R_cam_crop_, in_, int(n), u.data(), v.data(), x.data(), y.data(), ok.data());
-    bool all_pass = true;
-    for (std::size_t k = 0; k < n; ++k) {
-      const int i = ti[which[k]], j = tj[which[k]];
-      const Eigen::Matrix<T, 2, 1> p = centre(i, j);
-      const T dx = p.x() - x[k], dy = p.y() - y[k];  // squared distance: NaN fails
-      const bool pass = ok[k] && dx * dx + dy * dy <= limit2;
-      tile_smooth_[tile(i, j)] = pass ? 1 : 0;
-      all_pass = all_pass && pass;
-    }
-    return all_pass;
-  };
-  if (!last) {
-    // A grid that may still be refined: its corner tiles and the middle one first (where the
-    // mapping bends most, or at the box), and no further checks when one of them fails.
-    std::vector<std::size_t> probes;
-    for (std::size_t k = 0; k < ti.size(); ++k) {
-      const bool edge_u = ti[k] == 0 || ti[k] == nu - 2, edge_v = tj[k] == 0 || tj[k] == nv - 2;
-      const bool middle = ti[k] == (nu - 2) / 2 && tj[k] == (nv - 2) / 2;
-      if ((edge_u && edge_v) || middle) probes.push_back(k);
-    }
-    if (!check(probes)) return false;
-  }
-  std::vector<std::size_t> all(ti.size());
-  for (std::size_t k = 0; k < all.size(); ++k) all[k] = k;
-  return check(all);
+  if (probes > 0 && !check_candidates(0, probes, limit2)) return false;
+  return check_candidates(probes, sc.ti.size(), limit2);
 }
 
 template <class Out, class In>
@@ -428,12 +467,15 @@ double GridMapper<Out, In>::interpolated_share() const {
 template <class Out, class In>
 void GridMapper<Out, In>::exact_span(int u0, int u1, T v, T du, float* x, float* y,
                                      std::uint8_t* valid) const {
-  const int n = u1 - u0;
-  std::vector<T> us(static_cast<std::size_t>(n)), vs(static_cast<std::size_t>(n), v);
-  std::vector<std::uint8_t> ok(static_cast<std::size_t>(n));
-  for (int k = 0; k < n; ++k) us[std::size_t(k)] = T(u0 + k) + du;
-  map_exact(out_, R_cam_crop_, in_, n, us.data(), vs.data(), x + u0, y + u0, ok.data());
-  if (valid != nullptr) std::copy(ok.begin(), ok.end(), valid + u0);
+  const std::size_t n = std::size_t(u1 - u0);
+  Scratch& sc = scratch_;
+  sc.u.resize(n);
+  sc.v.assign(n, v);
+  sc.ok.resize(n);
+  for (std::size_t k = 0; k < n; ++k) sc.u[k] = T(u0 + int(k)) + du;
+  map_exact(out_, R_cam_crop_, in_, int(n), sc.u.data(), sc.v.data(), x + u0, y + u0, sc.ok.data(),
+            static_cast<T*>(nullptr), &sc.map);
+  if (valid != nullptr) std::copy(sc.ok.begin(), sc.ok.end(), valid + u0);
 }
 
 template <class Out, class In>

@@ -21,49 +21,64 @@ inline constexpr float kInvalidCoordinate = -1.0e7f;
 
 namespace detail {
 
+/// The buffers of map_exact(), kept between calls by a caller that maps many batches (the grid
+/// mapper): each call would otherwise allocate them anew.
+template <class T>
+struct MapExactScratch {
+  Points2<T> uv, uv_in, d_uv_d_point;
+  Points3<T> rays, rays_cam, d_ray_d_uv;
+  ValidMask ok_out, ok_in;
+};
+
 /// \brief The exact backward mapping of n crop points (u[i], v[i]): unproject with `out`,
 /// rotate by `R_cam_crop`, project with `in`. Writes input pixels to (x[i], y[i]) (float or T), or
 /// kInvalidCoordinate and valid[i] = 0 where either model is invalid. With `jacobian`
 /// non-null, also d(x, y)/d(u, v) of point i as jacobian[4 i ..] = (dx/du, dx/dv, dy/du,
-/// dy/dv) (only where valid).
+/// dy/dv) (only where valid). `scratch` (may be null) holds the buffers between calls.
 ///
 /// The one place where warps call the models, through the batch (SIMD) projections.
 template <class Out, class In, class T, class C>
 void map_exact(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop, const In& in, int n,
-               const T* u, const T* v, C* x, C* y, std::uint8_t* valid, T* jacobian = nullptr) {
+               const T* u, const T* v, C* x, C* y, std::uint8_t* valid, T* jacobian = nullptr,
+               MapExactScratch<T>* scratch = nullptr) {
   // In chunks, so that the batch buffers stay small (large heap blocks would be mapped and
   // unmapped by the allocator on every call).
   constexpr int kChunk = 256;
   const int m = std::min(n, kChunk);
   if (m <= 0) return;
-  Points2<T> uv(2, m), uv_in(2, m), d_uv_d_point;
-  Points3<T> rays(3, m), rays_cam(3, m), d_ray_d_uv;
-  ValidMask ok_out(m), ok_in(m);
+  MapExactScratch<T> local;
+  MapExactScratch<T>& s = scratch != nullptr ? *scratch : local;
+  if (s.uv.cols() < m) {
+    s.uv.resize(2, m);
+    s.uv_in.resize(2, m);
+    s.rays.resize(3, m);
+    s.rays_cam.resize(3, m);
+    s.ok_out.resize(m);
+    s.ok_in.resize(m);
+  }
   for (int start = 0; start < n; start += kChunk) {
     const int k = std::min(kChunk, n - start);
-    if (k != m) {
-      uv.resize(2, k);
-      uv_in.resize(2, k);
-      rays.resize(3, k);
-      rays_cam.resize(3, k);
-      ok_out.resize(k);
-      ok_in.resize(k);
-    }
+    auto uv = s.uv.leftCols(k);
+    auto uv_in = s.uv_in.leftCols(k);
+    auto rays = s.rays.leftCols(k);
+    auto rays_cam = s.rays_cam.leftCols(k);
+    auto ok_out = s.ok_out.head(k);
+    auto ok_in = s.ok_in.head(k);
     for (int i = 0; i < k; ++i) uv.col(i) << u[start + i], v[start + i];
     if (jacobian == nullptr) {
       unproject_points(out, uv, rays, ok_out);
       rays_cam.noalias() = R_cam_crop.lazyProduct(rays);  // coefficient-wise: no GEMM
       project_points(in, rays_cam, uv_in, ok_in);
     } else {
-      unproject_points(out, uv, rays, ok_out, &d_ray_d_uv);
+      unproject_points(out, uv, rays, ok_out, &s.d_ray_d_uv);
       rays_cam.noalias() = R_cam_crop.lazyProduct(rays);
-      project_points(in, rays_cam, uv_in, ok_in, &d_uv_d_point);
+      project_points(in, rays_cam, uv_in, ok_in, &s.d_uv_d_point);
     }
     for (int i = 0; i < k; ++i) {
       bool ok = ok_out[i] && ok_in[i] && all_finite(uv_in.col(i));
       if (jacobian != nullptr) {
-        const Eigen::Matrix<T, 2, 2> J = d_uv_d_point.template middleCols<3>(3 * i) * R_cam_crop *
-                                         d_ray_d_uv.template middleCols<2>(2 * i);
+        const Eigen::Matrix<T, 2, 2> J = s.d_uv_d_point.template middleCols<3>(3 * i) * R_cam_crop *
+                                         s.d_ray_d_uv.template middleCols<2>(2 * i);
         ok = ok && all_finite(J);
         Eigen::Map<Eigen::Matrix<T, 2, 2, Eigen::RowMajor>>(jacobian + 4 * (start + i)) = J;
       }
