@@ -41,26 +41,27 @@ constexpr std::array<std::int32_t, 16> avx512_lanes(int a, int b, int step) {
 template <int C>
 struct Avx512Tables {
   // Weights, a = 0 .. 31: horizontal byte pairs (32 - a, a) twice, vertical 16-bit pairs
-  // (32 - a, a).
+  // 64 (32 - a, a) (the factor 64 puts the rounded result in the third byte of each sum).
   static constexpr auto weights_h_lo = avx512_table<std::int32_t>(
       [](int a) { return std::int32_t(std::uint32_t((a << 8) | (32 - a)) * 0x10001u); });
   static constexpr auto weights_h_hi = avx512_table<std::int32_t>(
       [](int a) { return std::int32_t(std::uint32_t(((a + 16) << 8) | (16 - a)) * 0x10001u); });
   static constexpr auto weights_v_lo = avx512_table<std::int32_t>(
-      [](int a) { return std::int32_t((std::uint32_t(a) << 16) | std::uint32_t(32 - a)); });
-  static constexpr auto weights_v_hi = avx512_table<std::int32_t>(
-      [](int a) { return std::int32_t((std::uint32_t(a + 16) << 16) | std::uint32_t(16 - a)); });
+      [](int a) { return std::int32_t((std::uint32_t(a) << 22) | (std::uint32_t(32 - a) << 6)); });
+  static constexpr auto weights_v_hi = avx512_table<std::int32_t>([](int a) {
+    return std::int32_t((std::uint32_t(a + 16) << 22) | (std::uint32_t(16 - a) << 6));
+  });
   /// Within each 8-byte tap pair, the two taps interleaved per channel (padding zeroed).
   static constexpr auto pair_shuffle = avx512_table<std::int8_t>([](int k) {
     const int in_pair = k % 8, c = in_pair / 2, tap = in_pair % 2;
     return c < C ? (k / 8) % 2 * 8 + tap * C + c : -1;
   });
-  /// After the byte pack, 32-bit group g holds pixel (g / 4) * 2 + g % 2 + (g % 4 >= 2 ? 8 : 0)
-  /// (packus interleaves its operands per 128-bit lane): pixel p's C bytes in order.
-  static constexpr auto out_permute = avx512_table<std::int8_t>([](int k) {
-    const int p = k / C, c = k % C;
-    const int g = (p % 8) / 2 * 4 + p % 2 + (p >= 8 ? 2 : 0);
-    return p < 16 ? g * 4 + c : 0;
+  /// Output byte k (pixel p = k / C, channel c = k % C) from the two vertical blends of p's half
+  /// (pixels 0 .. 7 or 8 .. 15): the even pixels' sums in the first, the odd ones' in the
+  /// second (index + 64), pixel 2 m's channel c in 32-bit lane 4 m + c, its value in byte 2.
+  static constexpr auto out_pick = avx512_table<std::int8_t>([](int k) {
+    const int p = k / C, c = k % C, q = p % 8;
+    return p < 16 ? ((q / 2) * 4 + c) * 4 + 2 + 64 * (q % 2) : 0;
   });
   /// Output byte k of a 16-pixel store belongs to pixel k / C (a lane mask widened to bytes).
   static constexpr auto lane_to_bytes =
@@ -87,13 +88,14 @@ FISHPROJ_AVX512 inline __m512i avx512_taps(const std::uint8_t* row, __m256i offs
       _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), load, offset, row, 1), shuffle);
 }
 
-/// The rounded vertical blend of the pixels in the low (odd = false) or high 64 bits of each
-/// 128-bit lane; `w` holds (32 - ay, ay) per 32-bit lane, arranged to match.
+/// The vertical blend of the pixels in the low (odd = false) or high 64 bits of each 128-bit
+/// lane, rounded, in byte 2 of each 32-bit lane (upper byte zero); `w` holds 64 (32 - ay, ay)
+/// per 32-bit lane, arranged to match. (64 s + 2^15) >> 16 is (s + 512) >> 10 exactly, and the
+/// sums stay below 2^24.
 FISHPROJ_AVX512 inline __m512i avx512_vertical(__m512i top, __m512i bottom, bool odd, __m512i w) {
   const __m512i mixed =
       odd ? _mm512_unpackhi_epi16(top, bottom) : _mm512_unpacklo_epi16(top, bottom);
-  return _mm512_srai_epi32(_mm512_add_epi32(_mm512_madd_epi16(mixed, w), _mm512_set1_epi32(512)),
-                           10);
+  return _mm512_add_epi32(_mm512_madd_epi16(mixed, w), _mm512_set1_epi32(1 << 15));
 }
 
 /// Crop coordinates read from two arrays (the remap of a map, or a mapped row).
@@ -154,7 +156,7 @@ class Avx512Sampler {
     tv_lo_ = avx512_load(Tables::weights_v_lo);
     tv_hi_ = avx512_load(Tables::weights_v_hi);
     pair_shuffle_ = avx512_load(Tables::pair_shuffle);
-    out_permute_ = avx512_load(Tables::out_permute);
+    out_pick_ = avx512_load(Tables::out_pick);
     lane_to_bytes_ = avx512_load(Tables::lane_to_bytes);
     dup_a_ = avx512_load(Tables::dup_a);
     dup_b_ = avx512_load(Tables::dup_b);
@@ -249,9 +251,11 @@ class Avx512Sampler {
     const __m512i qa1 = avx512_vertical(h0a, h1a, true, _mm512_permutexvar_epi32(wv_a1_, wv));
     const __m512i qb0 = avx512_vertical(h0b, h1b, false, _mm512_permutexvar_epi32(wv_b0_, wv));
     const __m512i qb1 = avx512_vertical(h0b, h1b, true, _mm512_permutexvar_epi32(wv_b1_, wv));
-    const __m512i packed =
-        _mm512_packus_epi16(_mm512_packs_epi32(qa0, qa1), _mm512_packs_epi32(qb0, qb1));
-    __m512i pixels = _mm512_permutexvar_epi8(out_permute_, packed);
+    // Pixels 0 .. 7 from qa0, qa1 and 8 .. 15 from qb0, qb1.
+    const __mmask64 second_half = ~__mmask64(0) << (8 * C);
+    __m512i pixels =
+        _mm512_mask_mov_epi8(_mm512_permutex2var_epi8(qa0, out_pick_, qa1), second_half,
+                             _mm512_permutex2var_epi8(qb0, out_pick_, qb1));
     if (s.outside != 0)
       pixels = _mm512_mask_blend_epi8(bytes_of_lanes(s.outside), pixels, border_pixels_);
     _mm512_mask_storeu_epi8(out, store_mask, pixels);
@@ -317,7 +321,7 @@ class Avx512Sampler {
   const std::uint8_t* border_;
   __m512i max_x0_, max_y0_, stride_v_, width_v_, height_v_;
   __m512i th_lo_, th_hi_, tv_lo_, tv_hi_;
-  __m512i pair_shuffle_, out_permute_, lane_to_bytes_, dup_a_, dup_b_;
+  __m512i pair_shuffle_, out_pick_, lane_to_bytes_, dup_a_, dup_b_;
   __m512i wv_a0_, wv_a1_, wv_b0_, wv_b1_, border_pixels_;
   __mmask16 fits_;
 };
