@@ -41,6 +41,12 @@ inline float clamp_coordinate(float x, float lo, float hi) {
   return x <= hi ? x : hi;
 }
 
+/// The C elements of pixel (xi, yi) of src, or `border` where the pixel is outside the image.
+template <int C, class E>
+inline const E* pixel_or_border(const ImageView<const E>& src, int xi, int yi, const E* border) {
+  return xi >= 0 && xi < src.width && yi >= 0 && yi < src.height ? src.row(yi) + xi * C : border;
+}
+
 /// The bilinear sample of an 8-bit image at (x, y), per channel scaled by 1024 (unrounded).
 template <int C>
 inline void bilinear_u8(const ImageView<const std::uint8_t>& src, float x, float y,
@@ -64,13 +70,14 @@ inline void bilinear_u8(const ImageView<const std::uint8_t>& src, float x, float
     for (int c = 0; c < C; ++c) sum[c] = border[c] * 1024;
     return;
   }
-  const auto tap = [&](int xi, int yi, int c) -> int {
-    return xi >= 0 && xi < src.width && yi >= 0 && yi < src.height ? src.row(yi)[xi * C + c]
-                                                                   : border[c];
-  };
+  // Partly inside: each tap's pixel from the image or the border.
+  const std::uint8_t* t00 = pixel_or_border<C>(src, x0, y0, border);
+  const std::uint8_t* t10 = pixel_or_border<C>(src, x0 + 1, y0, border);
+  const std::uint8_t* t01 = pixel_or_border<C>(src, x0, y0 + 1, border);
+  const std::uint8_t* t11 = pixel_or_border<C>(src, x0 + 1, y0 + 1, border);
   for (int c = 0; c < C; ++c) {
-    const int h0 = tap(x0, y0, c) * (32 - ax) + tap(x0 + 1, y0, c) * ax;
-    const int h1 = tap(x0, y0 + 1, c) * (32 - ax) + tap(x0 + 1, y0 + 1, c) * ax;
+    const int h0 = t00[c] * (32 - ax) + t10[c] * ax;
+    const int h1 = t01[c] * (32 - ax) + t11[c] * ax;
     sum[c] = h0 * (32 - ay) + h1 * ay;
   }
 }
@@ -88,13 +95,13 @@ inline void bilinear_f32(const ImageView<const float>& src, float x, float y, co
   const float xf = floor(x), yf = floor(y);
   const int x0 = int(xf), y0 = int(yf);
   const float fx = x - xf, fy = y - yf;
-  const auto tap = [&](int xi, int yi, int c) -> float {
-    return xi >= 0 && xi < src.width && yi >= 0 && yi < src.height ? src.row(yi)[xi * C + c]
-                                                                   : border[c];
-  };
+  const float* t00 = pixel_or_border<C>(src, x0, y0, border);
+  const float* t10 = pixel_or_border<C>(src, x0 + 1, y0, border);
+  const float* t01 = pixel_or_border<C>(src, x0, y0 + 1, border);
+  const float* t11 = pixel_or_border<C>(src, x0 + 1, y0 + 1, border);
   for (int c = 0; c < C; ++c) {
-    const float h0 = tap(x0, y0, c) + fx * (tap(x0 + 1, y0, c) - tap(x0, y0, c));
-    const float h1 = tap(x0, y0 + 1, c) + fx * (tap(x0 + 1, y0 + 1, c) - tap(x0, y0 + 1, c));
+    const float h0 = t00[c] + fx * (t10[c] - t00[c]);
+    const float h1 = t01[c] + fx * (t11[c] - t01[c]);
     sum[c] = h0 + fy * (h1 - h0);
   }
 }
