@@ -1,8 +1,9 @@
 // fishproj — wide-angle camera geometry. BSD-3-Clause.
 /// \file
 /// The AVX-512 (F, BW, VBMI) path of the 8-bit bilinear sampler for 3- and 4-channel images:
-/// sixteen output pixels per step, with the arithmetic of sample_avx2.hpp (bit-identical to the
-/// portable bilinear_u8()). Chosen at run time like the AVX2 path. The points come from two
+/// sixteen output pixels per step, with the integer weights of sample_avx2.hpp (the vertical ones
+/// scaled by 64, which moves the rounded result to a byte boundary; bit-identical to the portable
+/// bilinear_u8()). Chosen at run time like the AVX2 path. The points come from two
 /// arrays (Avx512Points) or, in the fused warp, from a row's cubics evaluated in the sampler
 /// (Avx512Cubics). Steps are software-pipelined: the points of a step are computed two steps,
 /// and its gather offsets one step, before its gathers issue; rows sampled together
