@@ -6,7 +6,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 build=build
-args=(-DCMAKE_BUILD_TYPE=Release -DFISHPROJ_WERROR=ON -DFISHPROJ_BUILD_BENCHMARKS=ON)
+# Every option set here explicitly: build/ may hold a cache from scripts/demo.sh, which turns the
+# tests off.
+args=(-DCMAKE_BUILD_TYPE=Release -DFISHPROJ_WERROR=ON -DFISHPROJ_BUILD_TESTS=ON
+      -DFISHPROJ_BUILD_EXAMPLES=ON -DFISHPROJ_BUILD_BENCHMARKS=ON -DFISHPROJ_SANITIZE=OFF)
 if [ "${1:-}" = "--sanitize" ]; then
   build=build-asan
   # -O1 without debug info: the sanitizers' checks stay whole, and the template-heavy tests
@@ -14,6 +17,7 @@ if [ "${1:-}" = "--sanitize" ]; then
   # Warnings are errors in the plain build; here GCC's flow-sensitive warnings
   # (-Wmaybe-uninitialized and the like) see the instrumentation and give false positives.
   args=(-DCMAKE_BUILD_TYPE= "-DCMAKE_CXX_FLAGS=-O1" -DFISHPROJ_WERROR=OFF -DFISHPROJ_SANITIZE=ON
+        -DFISHPROJ_BUILD_TESTS=ON
         -DFISHPROJ_BUILD_BENCHMARKS=OFF -DFISHPROJ_BUILD_EXAMPLES=OFF)
   export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
   export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
@@ -21,4 +25,4 @@ fi
 jobs=$(nproc)
 cmake -S . -B "$build" "${args[@]}"
 cmake --build "$build" -j "$jobs"
-ctest --test-dir "$build" -j "$jobs" --output-on-failure
+ctest --test-dir "$build" -j "$jobs" --output-on-failure --no-tests=error
