@@ -22,7 +22,8 @@ inline constexpr float kInvalidCoordinate = -1.0e7f;
 namespace detail {
 
 /// The buffers of map_exact(), kept between calls by a caller that maps many batches (the grid
-/// mapper): each call would otherwise allocate them anew.
+/// mapper): each call would otherwise allocate them anew. The two Jacobian buffers are the
+/// exception: the batch projections resize them to each call's size.
 template <class T>
 struct MapExactScratch {
   Points2<T> uv, uv_in, d_uv_d_point;
