@@ -206,10 +206,11 @@ TEST(FusedWarp, MapPlusRemapEqualsFused) {
 }
 
 /// The fused warp evaluates rows of cubics inside the AVX-512 sampler where it can (grid steps
-/// of 16 or 32, rows without exactly mapped tiles) and maps the rest into row buffers: either
-/// way it equals make_warp_map() + remap() byte for byte, for crop widths with and without a
-/// partial last 16-pixel step, for grid steps that allow it and one that does not (8), and for
-/// boxes whose crops have invalid regions (beside the lens, where tiles are mapped exactly).
+/// of 16 or 32, rows without exactly mapped tiles), and the rays of zoomed-out pinhole crops,
+/// and maps the rest into row buffers: each way it equals make_warp_map() + remap() byte for
+/// byte, for crop widths with and without a partial last 16-pixel step, for grid steps that
+/// allow it and one that does not (8), and for boxes whose crops have invalid regions (beside
+/// the lens, where tiles are mapped exactly).
 TEST(FusedWarp, RowsOfCubicsEqualMappedRows) {
   const auto lens = big_lens().camera();
   const Eigen::Vector2i size(big_lens().width, big_lens().height);
@@ -219,7 +220,7 @@ TEST(FusedWarp, RowsOfCubicsEqualMappedRows) {
       fishproj::examples::Room(), lens, Eigen::Matrix3d::Identity(), size.x(), size.y(), 4);
   const bool avx512 = fishproj::detail::sampler_path<std::uint8_t>(3, true) ==
                       fishproj::detail::SamplerPath::kAvx512;
-  int cubic_rows = 0, mapped_rows = 0;
+  int cubic_rows = 0, ray_rows = 0, mapped_rows = 0;
   for (const Box& box : big_lens_boxes()) {
     for (Projection p :
          {Projection::kPinhole, Projection::kDoubleSphere, Projection::kEquidistantCylindrical}) {
@@ -238,7 +239,9 @@ TEST(FusedWarp, RowsOfCubicsEqualMappedRows) {
             const fishproj::detail::GridMapper mapper(out, crop.R_crop_cam.transpose(), in,
                                                       crop.width, crop.height, options.map);
             for (int v = 0; v < crop.height; ++v) {
-              (mapper.row_cubics(v).coefficients != nullptr ? cubic_rows : mapped_rows) += 1;
+              (mapper.row_cubics(v).coefficients != nullptr ? cubic_rows
+               : mapper.row_rays(v) != nullptr              ? ray_rows
+                                                            : mapped_rows) += 1;
             }
           });
           const auto map = fishproj::make_warp_map(crop, lens, size, options.map);
@@ -257,10 +260,75 @@ TEST(FusedWarp, RowsOfCubicsEqualMappedRows) {
       }
     }
   }
-  // Both kinds of rows occur (the rows of cubics are taken only on AVX-512 CPUs).
+  // All three kinds of rows occur (the rows of cubics and of rays are sampled as such only on
+  // AVX-512 CPUs).
   EXPECT_GT(cubic_rows, 0);
+  EXPECT_GT(ray_rows, 0);
   EXPECT_GT(mapped_rows, 0);
   if (!avx512) GTEST_LOG_(INFO) << "no AVX-512 on this CPU: the rows of cubics are not sampled";
+}
+
+/// A pinhole crop of a DS input that zooms out by kPinholeRaysMinScale or more is mapped per
+/// pixel from its rays, with no grid; one that zooms out less keeps the grid. The rays' mapping
+/// is within 0.002 input pixels of the exact (double) one, with the same validity: float
+/// rounding of the ray and the projection, a few float ulps of coordinates up to 2^11 (one ulp
+/// at 1024-2048 is 1.2e-4). The portable evaluation (CPUs without AVX-512) gives the same
+/// validity and coordinates within the same bound. Crops: the person 1 m and 0.6 m from the
+/// lens, a 145 deg wide pinhole crop looking 90 deg sideways (rays up to 162 deg off the axis, a
+/// part of the crop outside the lens's domain) and, below the threshold, the person 3 m away.
+TEST(WarpMap, ZoomedOutPinholeCropOfDsMapsRaysPerPixel) {
+  const auto ds = big_lens().camera();
+  const Eigen::Vector2i size(big_lens().width, big_lens().height);
+  MapOptions exact;
+  exact.mode = MapMode::kExact;
+  const auto person = [&](double distance) {
+    return fishproj::make_crop_camera(ds, size, fishproj::examples::Room(distance).person_box(ds),
+                                      Projection::kPinhole);
+  };
+  fishproj::CropCamera<double> sideways;
+  sideways.camera = fishproj::Pinhole<double>(Eigen::Vector4d(40, 40, 127.5, 127.5));
+  sideways.R_crop_cam = fishproj::look_at(Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, -1, 0));
+  sideways.width = sideways.height = 256;
+  const std::vector<fishproj::CropCamera<double>> crops{person(1.0), person(0.6), sideways,
+                                                        person(3.0)};
+  const std::vector<bool> expect_rays{true, true, true, false};
+  int invalid = 0;
+  for (std::size_t c = 0; c < crops.size(); ++c) {
+    const auto& crop = crops[c];
+    const auto& pinhole = std::get<fishproj::Pinhole<double>>(crop.camera.variant());
+    const fishproj::detail::GridMapper mapper(pinhole, crop.R_crop_cam.transpose(), ds, crop.width,
+                                              crop.height, MapOptions{});
+    ASSERT_EQ(mapper.scale_at_center() >= fishproj::kPinholeRaysMinScale, expect_rays[c])
+        << "crop " << c << " scale " << mapper.scale_at_center();
+    if (!expect_rays[c]) {
+      EXPECT_EQ(mapper.row_rays(0), nullptr) << "crop " << c;
+      EXPECT_EQ(mapper.interpolated_share(), 1.0) << "crop " << c;
+      continue;
+    }
+    EXPECT_EQ(mapper.interpolated_share(), 0.0) << "crop " << c;
+    const auto a = fishproj::make_warp_map(crop, ds, size);
+    const auto e = fishproj::make_warp_map(crop, ds, size, exact);
+    std::vector<float> x(256), y(256);
+    std::vector<std::uint8_t> ok(256);
+    for (int v = 0; v < crop.height; ++v) {
+      const fishproj::detail::DsRayRow* row = mapper.row_rays(v);
+      ASSERT_NE(row, nullptr) << "crop " << c << " row " << v;
+      fishproj::detail::ds_ray_row_portable(*row, crop.width, x.data(), y.data(), ok.data());
+      for (int u = 0; u < crop.width; ++u) {
+        const std::size_t i = std::size_t(v) * 256 + std::size_t(u), k = std::size_t(u);
+        const bool valid = e.x[i] != fishproj::kInvalidCoordinate;
+        ASSERT_EQ(a.x[i] != fishproj::kInvalidCoordinate, valid) << "crop " << c << " pixel " << i;
+        ASSERT_EQ(ok[k] != 0, valid) << "crop " << c << " pixel " << i;
+        if (!valid) {
+          ++invalid;
+          continue;
+        }
+        ASSERT_LT(std::hypot(a.x[i] - e.x[i], a.y[i] - e.y[i]), 0.002) << "crop " << c;
+        ASSERT_LT(std::hypot(x[k] - e.x[i], y[k] - e.y[i]), 0.002) << "crop " << c;
+      }
+    }
+  }
+  EXPECT_GT(invalid, 0);  // the sideways crop reaches past the lens's domain
 }
 
 /// Samples the points through every sampler path this CPU runs and expects the portable path's

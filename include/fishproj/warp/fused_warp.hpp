@@ -5,7 +5,8 @@
 /// For each crop row the mapping (exact on a coarse grid, interpolated inside the tiles where
 /// that is accurate, see MapOptions) is written into a row buffer and sampled at once; with the
 /// AVX-512 sampler, rows made only of interpolated tiles skip the buffer: their cubics are
-/// evaluated inside the sampler, 16 pixels at a time, with the arithmetic the mapped rows use.
+/// evaluated inside the sampler, 16 pixels at a time, with the arithmetic the mapped rows use
+/// (and so are the rays of a zoomed-out pinhole crop of a DS input, see MapMode).
 /// Either way the result equals make_warp_map() + remap() pixel for pixel while the geometry
 /// costs a small share of the time.
 #pragma once

@@ -29,12 +29,15 @@ struct RowCubics {
   const int* node = nullptr;
 };
 
+struct DsRayRow;  // detail/ray_rows.hpp
+
 /// The points of one crop row for a row sampler: its cubics where they have coefficients, else
-/// two arrays of x and y.
+/// its rays where it has them, else two arrays of x and y.
 struct RowPoints {
   RowCubics cubics;
   const float* x = nullptr;
   const float* y = nullptr;
+  const DsRayRow* rays = nullptr;
 };
 
 #if FISHPROJ_HAVE_AVX512_SAMPLER

@@ -1,7 +1,8 @@
 // fishproj — wide-angle camera geometry. BSD-3-Clause.
 /// \file
 /// GridMapper: the crop -> input mapping of a whole crop, exact (map_exact) on a coarse grid
-/// and interpolated inside the tiles where that is accurate enough.
+/// and interpolated inside the tiles where that is accurate enough (or, for a zoomed-out
+/// pinhole crop of a double-sphere input, exact per pixel from the rows' rays).
 #pragma once
 
 #include <Eigen/Core>
@@ -9,11 +10,13 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
 #include "fishproj/warp/detail/cubic_rows.hpp"
 #include "fishproj/warp/detail/map_exact.hpp"
+#include "fishproj/warp/detail/ray_rows.hpp"
 
 namespace fishproj {
 
@@ -23,7 +26,10 @@ enum class MapMode {
   /// the bicubic Hermite patch of its corners (values, first derivatives, and the cross
   /// derivative from differences of the first); each tile is checked against the exact mapping
   /// at its centre, and tiles that fail the check (MapOptions::max_error_px) or touch an
-  /// invalid region are mapped exactly, pixel by pixel.
+  /// invalid region are mapped exactly, pixel by pixel. A pinhole crop of a double-sphere
+  /// input that zooms out (kPinholeRaysMinScale input pixels per crop pixel or more) has no grid:
+  /// its rays are linear along a row, and every pixel is mapped exactly, in float
+  /// (detail/ray_rows.hpp), which costs less there than the grid.
   kInterpolated,
   /// Every pixel mapped exactly (unproject, rotate, project).
   kExact,
@@ -39,6 +45,11 @@ struct MapOptions {
   /// measured error over whole crops under 0.05 px (tests/test_warp.cpp).
   double max_error_px = 0.01;
 };
+
+/// The zoom-out (input pixels per crop pixel at the crop centre) from which kInterpolated maps
+/// a pinhole crop of a double-sphere input per pixel (see MapMode): below it the grid and its
+/// cubics cost less than the per-pixel projection.
+inline constexpr double kPinholeRaysMinScale = 3.0;
 
 namespace detail {
 
@@ -58,7 +69,8 @@ class GridMapper {
 
   int width() const { return width_; }
   int height() const { return height_; }
-  /// The share of tiles that are interpolated (1 = all, 0 in kExact mode).
+  /// The share of tiles that are interpolated (1 = all; 0 in kExact mode and for the rows of
+  /// rays, which have no tiles).
   double interpolated_share() const;
 
   /// Input-image coordinates of crop points (u + du, v + dv), u = 0 .. width - 1, into x, y
@@ -71,6 +83,12 @@ class GridMapper {
   /// next call of row() or row_cubics().
   RowCubics row_cubics(int v) const;
 
+  /// Row v (no sub-pixel offset) as rays linear in u (a pinhole crop of a DS input mapped per
+  /// pixel, see MapMode), giving the coordinates of row(v, ...) to the bit where ds_ray_row() is
+  /// the AVX-512 one; null for every other mapping. Valid until the next call of row() or
+  /// row_rays().
+  const DsRayRow* row_rays(int v) const;
+
   /// Input pixels per crop pixel at the crop centre: sqrt |det J| of the mapping's Jacobian;
   /// 0 when the mapping is invalid there.
   T scale_at_center() const;
@@ -80,7 +98,11 @@ class GridMapper {
   struct Node {
     T f[2], fu[2], fv[2], fuv[2];
   };
+  static constexpr bool kRayPair =
+      std::is_same_v<Out, Pinhole<T>> && std::is_same_v<In, DoubleSphere<T>>;
   static std::vector<int> node_positions(int size, int step);
+  /// Fills ray_row_ for crop row vv at column offset du (kRayPair only).
+  void ray_row(T vv, T du) const;
   void exact_span(int u0, int u1, T v, T du, float* x, float* y, std::uint8_t* valid) const;
   /// Evaluates the grid at this step and checks its tiles; false when a tile with valid
   /// corners failed its check.
@@ -110,6 +132,8 @@ class GridMapper {
   Eigen::Matrix<T, 3, 3> R_cam_crop_;
   int width_, height_;
   bool exact_;
+  bool rays_ = false;  ///< rows of rays (kRayPair), no grid
+  mutable DsRayRow ray_row_;
   std::vector<int> nodes_u_, nodes_v_;
   std::vector<Node> nodes_;
   /// row()'s scratch, sized once (a mapper serves one thread). poly_: the patches of tile row
@@ -171,6 +195,21 @@ GridMapper<Out, In>::GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_
       width_(width),
       height_(height),
       exact_(options.mode == MapMode::kExact) {
+  if constexpr (kRayPair) {
+    if (!exact_ && out_.params_valid() && in_.params_valid() &&
+        double(scale_at_center()) >= kPinholeRaysMinScale) {
+      rays_ = true;
+      const auto& k = in_.params();
+      ray_row_.fx = float(k[0]);
+      ray_row_.fy = float(k[1]);
+      ray_row_.cx = float(k[2]);
+      ray_row_.cy = float(k[3]);
+      ray_row_.xi = float(k[4]);
+      ray_row_.alpha = float(k[5]);
+      ray_row_.bound = float(in_.projection_bound());
+      return;
+    }
+  }
   // Halve the step until every tile with valid corners passes its check (or the step is
   // kMinStep): the patch error falls with the fourth power of the step.
   constexpr int kMinStep = 8;
@@ -187,6 +226,31 @@ GridMapper<Out, In>::GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_
     inverse_width_[i] = T(1) / T(nodes_u_[i + 1] - nodes_u_[i]);
   }
   group_tables();
+}
+
+template <class Out, class In>
+void GridMapper<Out, In>::ray_row(T vv, T du) const {
+  if constexpr (kRayPair) {
+    // The pinhole's unprojection of (u + du, vv) before normalising, ((u + du - cx) / fx,
+    // (vv - cy) / fy, 1), rotated: a + u b.
+    const auto& k = out_.params();
+    const Eigen::Matrix<T, 3, 1> a =
+        R_cam_crop_ * Eigen::Matrix<T, 3, 1>((du - k[2]) / k[0], (vv - k[3]) / k[1], T(1));
+    const Eigen::Matrix<T, 3, 1> b = R_cam_crop_.col(0) / k[0];
+    for (int c = 0; c < 3; ++c) {
+      ray_row_.a[c] = float(a[c]);
+      ray_row_.b[c] = float(b[c]);
+    }
+  } else {
+    (void)vv, (void)du;
+  }
+}
+
+template <class Out, class In>
+const DsRayRow* GridMapper<Out, In>::row_rays(int v) const {
+  if (!rays_) return nullptr;
+  ray_row(T(v), T(0));
+  return &ray_row_;
 }
 
 template <class Out, class In>
@@ -484,6 +548,11 @@ void GridMapper<Out, In>::row(int v, float* __restrict x, float* __restrict y, s
   const T vv = T(v) + dv;
   if (exact_) {
     exact_span(0, width_, vv, du, x, y, valid);
+    return;
+  }
+  if (rays_) {
+    ray_row(vv, du);
+    ds_ray_row(ray_row_, width_, x, y, valid);
     return;
   }
   const int j = tile_row_of(vv);

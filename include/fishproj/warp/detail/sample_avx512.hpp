@@ -7,7 +7,8 @@
 /// arrays (Avx512Points) or, in the fused warp, from a row's cubics evaluated in the sampler
 /// (Avx512Cubics). Steps are software-pipelined: the points of a step are computed two steps,
 /// and its gather offsets one step, before its gathers issue; rows sampled together
-/// (sample_rows_u8_avx512()) prefetch the input two rows ahead.
+/// (sample_rows_u8_avx512()) prefetch the input two rows ahead. In the fused warp of a pinhole
+/// crop of a DS input the points come from the row's rays instead (Avx512DsRays).
 #pragma once
 
 #include <algorithm>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "fishproj/warp/detail/cubic_rows.hpp"
+#include "fishproj/warp/detail/ray_rows.hpp"
 #include "fishproj/warp/detail/sample.hpp"
 
 namespace fishproj::detail {
@@ -382,6 +384,8 @@ FISHPROJ_AVX512 void sample_rows_u8_avx512(const ImageView<const std::uint8_t>& 
     const RowPoints row = rows(v);
     if (row.cubics.coefficients != nullptr) {
       sample_points_with(sampler, Avx512Cubics{row.cubics}, dst.width, dst.row(v), &memory);
+    } else if (row.rays != nullptr) {
+      sample_points_with(sampler, Avx512DsRays{*row.rays}, dst.width, dst.row(v), &memory);
     } else {
       sample_points_with(sampler, Avx512Points{row.x, row.y}, dst.width, dst.row(v), &memory);
     }

@@ -79,16 +79,20 @@ bool sample_rows(const ImageView<const E>& src, const Rows& rows, const E* borde
   return false;
 }
 
-/// As sample_rows(), at the points of mapper.row_cubics(v), evaluated inside the sampler, where
-/// it has coefficients, else at those of mapper.row(v, x, y) (x, y: dst.width floats each).
+/// As sample_rows(), at the points of mapper.row_cubics(v) or mapper.row_rays(v), evaluated
+/// inside the sampler, where the mapper has them, else at those of mapper.row(v, x, y) (x, y:
+/// dst.width floats each).
 template <class E, class Mapper>
 bool sample_mapped_rows(const ImageView<const E>& src, const Mapper& mapper, float* x, float* y,
                         const E* border, const ImageView<E>& dst, SamplerPath path) {
   return sample_rows(
       src,
       [&](int v) {
-        RowPoints row{mapper.row_cubics(v), x, y};
-        if (row.cubics.coefficients == nullptr) mapper.row(v, x, y, nullptr);
+        RowPoints row{mapper.row_cubics(v), x, y, nullptr};
+        if (row.cubics.coefficients == nullptr) {
+          row.rays = mapper.row_rays(v);
+          if (row.rays == nullptr) mapper.row(v, x, y, nullptr);
+        }
         return row;
       },
       border, dst, path);
@@ -102,7 +106,7 @@ bool sample_map_rows(const ImageView<const E>& src, const float* x, const float*
       src,
       [&](int v) {
         const std::ptrdiff_t at = std::ptrdiff_t(v) * dst.width;
-        return RowPoints{RowCubics{}, x + at, y + at};
+        return RowPoints{RowCubics{}, x + at, y + at, nullptr};
       },
       border, dst, path);
 }
