@@ -65,8 +65,9 @@ FISHPROJ_AVX512 inline void ds_ray_row_avx512(const DsRayRow& r, int n, float* x
     const __m512 invalid = _mm512_set1_ps(kInvalidCoordinate);
     _mm512_mask_storeu_ps(x + u, m, _mm512_mask_blend_ps(ok, invalid, xs));
     _mm512_mask_storeu_ps(y + u, m, _mm512_mask_blend_ps(ok, invalid, ys));
-    if (valid != nullptr) {
-      for (int l = 0; l < 16 && u + l < n; ++l) valid[u + l] = std::uint8_t((ok >> l) & 1u);
+    if (valid != nullptr) {  // bytes 0/1 of the lanes, the step's first 16 bytes
+      _mm512_mask_storeu_epi8(valid + u, __mmask64(m),
+                              _mm512_maskz_mov_epi8(__mmask64(ok), _mm512_set1_epi8(1)));
     }
   }
 }
