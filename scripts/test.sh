@@ -5,6 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+bash scripts/setup_models.sh
 build=build
 # Every option set here explicitly: build/ may hold a cache from scripts/demo.sh, which turns the
 # tests off.

@@ -1,0 +1,291 @@
+"""A reader for the parts of a TFLite flatbuffer that the converter and the reference need.
+
+The TFLite file format is a FlatBuffer of the schema tensorflow/lite/schema/schema.fbs. Only the
+fields used here are read; each is named with its field number in the schema (the vtable slot
+of field n is at byte 4 + 2 n of the vtable).
+
+FlatBuffer layout, as far as it matters here (all little-endian):
+  - the file starts with a uoffset (uint32) to the root table (Model);
+  - a table starts with an soffset (int32): the vtable lies at table_pos - soffset;
+  - a vtable is uint16 [vtable bytes, table bytes, field 0 offset, field 1 offset, ...]; an
+    offset of 0 (or a field past the vtable's end) means "absent, use the default";
+  - a scalar field is stored inline at table_pos + field offset;
+  - a table, vector or string field holds a uoffset relative to the field's own position;
+  - a vector is uint32 length, then the elements (a vector of tables holds uoffsets).
+"""
+
+import struct
+
+import numpy as np
+
+# TensorType (schema.fbs enum) -> numpy dtype, for the types these models use.
+TENSOR_TYPES = {
+    0: ("FLOAT32", np.float32),
+    1: ("FLOAT16", np.float16),
+    2: ("INT32", np.int32),
+    3: ("UINT8", np.uint8),
+    4: ("INT64", np.int64),
+    6: ("BOOL", np.bool_),
+    7: ("INT16", np.int16),
+    9: ("INT8", np.int8),
+    10: ("FLOAT64", np.float64),
+}
+
+# BuiltinOperator (schema.fbs enum): the codes named in messages. Codes not listed are reported
+# by number.
+BUILTIN_OPERATORS = {
+    0: "ADD", 1: "AVERAGE_POOL_2D", 2: "CONCATENATION", 3: "CONV_2D", 4: "DEPTHWISE_CONV_2D",
+    5: "DEPTH_TO_SPACE", 6: "DEQUANTIZE", 7: "EMBEDDING_LOOKUP", 8: "FLOOR", 9: "FULLY_CONNECTED",
+    10: "HASHTABLE_LOOKUP", 11: "L2_NORMALIZATION", 12: "L2_POOL_2D",
+    13: "LOCAL_RESPONSE_NORMALIZATION", 14: "LOGISTIC", 15: "LSH_PROJECTION", 16: "LSTM",
+    17: "MAX_POOL_2D", 18: "MUL", 19: "RELU", 20: "RELU_N1_TO_1", 21: "RELU6", 22: "RESHAPE",
+    23: "RESIZE_BILINEAR", 24: "RNN", 25: "SOFTMAX", 26: "SPACE_TO_DEPTH", 27: "SVDF",
+    28: "TANH", 32: "CUSTOM", 34: "PAD", 36: "GATHER", 39: "TRANSPOSE", 40: "MEAN", 41: "SUB",
+    42: "DIV", 43: "SQUEEZE", 45: "STRIDED_SLICE", 47: "EXP", 49: "SPLIT", 53: "CAST",
+    54: "PRELU", 55: "MAXIMUM", 57: "MINIMUM", 60: "PADV2", 65: "SLICE", 67: "TRANSPOSE_CONV",
+    70: "EXPAND_DIMS", 74: "SUM", 75: "SQRT", 76: "RSQRT", 83: "PACK", 88: "UNPACK",
+    97: "RESIZE_NEAREST_NEIGHBOR", 98: "LEAKY_RELU", 114: "QUANTIZE", 117: "HARD_SWISH",
+    124: "DENSIFY", 126: "BATCH_MATMUL",
+}
+
+# ActivationFunctionType (schema.fbs enum).
+ACTIVATIONS = {0: "NONE", 1: "RELU", 2: "RELU_N1_TO_1", 3: "RELU6", 4: "TANH", 5: "SIGN_BIT"}
+
+# Padding (schema.fbs enum).
+PADDINGS = {0: "SAME", 1: "VALID"}
+
+
+class TFLiteFormatError(ValueError):
+    """The file is not a TFLite flatbuffer this reader understands."""
+
+
+class _Table:
+    """One FlatBuffer table at byte position `pos` of `buf`."""
+
+    def __init__(self, buf, pos):
+        self.buf = buf
+        self.pos = pos
+        if pos < 0 or pos + 4 > len(buf):
+            raise TFLiteFormatError(f"table at byte {pos} lies outside the file")
+        vtable = pos - struct.unpack_from("<i", buf, pos)[0]
+        if vtable < 0 or vtable + 4 > len(buf):
+            raise TFLiteFormatError(f"vtable of the table at byte {pos} lies outside the file")
+        self.vtable = vtable
+        self.vtable_size = struct.unpack_from("<H", buf, vtable)[0]
+
+    def _field_pos(self, field):
+        slot = 4 + 2 * field
+        if slot + 2 > self.vtable_size:
+            return None
+        off = struct.unpack_from("<H", self.buf, self.vtable + slot)[0]
+        return None if off == 0 else self.pos + off
+
+    def has(self, field):
+        return self._field_pos(field) is not None
+
+    def scalar(self, field, fmt, default):
+        p = self._field_pos(field)
+        return default if p is None else struct.unpack_from("<" + fmt, self.buf, p)[0]
+
+    def _indirect(self, field):
+        p = self._field_pos(field)
+        if p is None:
+            return None
+        target = p + struct.unpack_from("<I", self.buf, p)[0]
+        if target + 4 > len(self.buf):
+            raise TFLiteFormatError(f"offset at byte {p} points outside the file")
+        return target
+
+    def table(self, field):
+        p = self._indirect(field)
+        return None if p is None else _Table(self.buf, p)
+
+    def vector_len(self, field):
+        p = self._indirect(field)
+        return 0 if p is None else struct.unpack_from("<I", self.buf, p)[0]
+
+    def scalar_vector(self, field, dtype):
+        """A vector of scalars as a numpy array (a copy); empty when absent."""
+        p = self._indirect(field)
+        if p is None:
+            return np.zeros(0, dtype)
+        n = struct.unpack_from("<I", self.buf, p)[0]
+        size = n * np.dtype(dtype).itemsize
+        if p + 4 + size > len(self.buf):
+            raise TFLiteFormatError(f"vector at byte {p} runs past the end of the file")
+        return np.frombuffer(self.buf, dtype=np.dtype(dtype).newbyteorder("<"), count=n,
+                             offset=p + 4).copy()
+
+    def table_vector(self, field):
+        p = self._indirect(field)
+        if p is None:
+            return []
+        n = struct.unpack_from("<I", self.buf, p)[0]
+        out = []
+        for i in range(n):
+            e = p + 4 + 4 * i
+            out.append(_Table(self.buf, e + struct.unpack_from("<I", self.buf, e)[0]))
+        return out
+
+    def string(self, field, default=""):
+        p = self._indirect(field)
+        if p is None:
+            return default
+        n = struct.unpack_from("<I", self.buf, p)[0]
+        return bytes(self.buf[p + 4:p + 4 + n]).decode("utf-8", errors="replace")
+
+
+class Tensor:
+    """A TFLite tensor: name, shape, dtype, and its constant data where it has a buffer."""
+
+    def __init__(self, index, name, shape, type_code, data):
+        self.index = index
+        self.name = name
+        self.shape = tuple(int(d) for d in shape)
+        self.type_code = type_code
+        if type_code not in TENSOR_TYPES:
+            raise TFLiteFormatError(f"tensor '{name}' has TensorType {type_code}, "
+                                    "which this reader does not know")
+        self.type_name, self.dtype = TENSOR_TYPES[type_code]
+        self.data = data  # numpy array of `shape` or None (a computed tensor)
+
+    def __repr__(self):
+        return f"Tensor({self.index}, '{self.name}', {self.shape}, {self.type_name})"
+
+
+class Operator:
+    """A TFLite operator: its builtin code and name, tensor indices, and its options table."""
+
+    def __init__(self, index, code, custom_code, inputs, outputs, options_type, options):
+        self.index = index
+        self.code = code
+        self.custom_code = custom_code
+        self.name = BUILTIN_OPERATORS.get(code, f"builtin operator {code}")
+        if code == 32 and custom_code:
+            self.name = f"CUSTOM '{custom_code}'"
+        self.inputs = [int(i) for i in inputs]  # -1 marks an absent optional input
+        self.outputs = [int(i) for i in outputs]
+        self.options_type = options_type
+        self.options = options  # _Table or None
+
+    # Accessors of the options table; the field numbers are those of the operator's own
+    # options table in schema.fbs, which the caller names.
+    def opt_int(self, field, default=0):
+        return default if self.options is None else self.options.scalar(field, "i", default)
+
+    def opt_byte(self, field, default=0):
+        return default if self.options is None else self.options.scalar(field, "b", default)
+
+    def opt_bool(self, field, default=False):
+        return default if self.options is None else bool(self.options.scalar(field, "B", default))
+
+    def opt_int_vector(self, field):
+        return np.zeros(0, np.int32) if self.options is None else self.options.scalar_vector(
+            field, np.int32)
+
+    def __repr__(self):
+        return f"Operator({self.index}, {self.name}, in={self.inputs}, out={self.outputs})"
+
+
+class Model:
+    """The first subgraph of a TFLite model: tensors, operators, inputs and outputs."""
+
+    def __init__(self, tensors, operators, inputs, outputs, description=""):
+        self.tensors = tensors
+        self.operators = operators
+        self.inputs = inputs
+        self.outputs = outputs
+        self.description = description
+
+    def tensor_by_name(self, name):
+        for t in self.tensors:
+            if t.name == name:
+                return t
+        raise KeyError(f"no tensor named '{name}' (outputs: "
+                       f"{[self.tensors[i].name for i in self.outputs]})")
+
+
+def read_model(path_or_bytes):
+    """Reads a .tflite file (path or bytes) into a Model."""
+    if isinstance(path_or_bytes, (bytes, bytearray, memoryview)):
+        buf = bytes(path_or_bytes)
+        origin = "the given bytes"
+    else:
+        with open(path_or_bytes, "rb") as f:
+            buf = f.read()
+        origin = str(path_or_bytes)
+    if len(buf) < 8:
+        raise TFLiteFormatError(f"{origin}: too short for a TFLite file")
+    # Optional file identifier "TFL3" at bytes 4..8 (written by the TFLite converter).
+    if buf[4:8] != b"TFL3":
+        raise TFLiteFormatError(f"{origin}: no TFLite file identifier 'TFL3' at byte 4")
+    model = _Table(buf, struct.unpack_from("<I", buf, 0)[0])
+    # Model: 0 version, 1 operator_codes, 2 subgraphs, 3 description, 4 buffers.
+    version = model.scalar(0, "I", 0)
+    if version != 3:
+        raise TFLiteFormatError(f"{origin}: schema version {version}, this reader knows 3")
+    opcodes = []
+    for oc in model.table_vector(1):
+        # OperatorCode: 0 deprecated_builtin_code (int8), 1 custom_code, 2 version,
+        # 3 builtin_code (int32). Writers put codes < 127 in both; the larger one is valid.
+        deprecated = oc.scalar(0, "b", 0)
+        code = max(int(deprecated), int(oc.scalar(3, "i", 0)))
+        opcodes.append((code, oc.string(1)))
+    buffers = []
+    for b in model.table_vector(4):
+        # Buffer: 0 data ([ubyte]), 1 offset (uint64), 2 size (uint64): models over 2 GB keep
+        # their data outside the flatbuffer at `offset` from the file start.
+        if b.has(0):
+            p = b._indirect(0)
+            n = struct.unpack_from("<I", buf, p)[0]
+            buffers.append(memoryview(buf)[p + 4:p + 4 + n])
+        elif b.scalar(1, "Q", 0) > 1:
+            off, size = b.scalar(1, "Q", 0), b.scalar(2, "Q", 0)
+            buffers.append(memoryview(buf)[off:off + size])
+        else:
+            buffers.append(None)
+    subgraphs = model.table_vector(2)
+    if len(subgraphs) != 1:
+        raise TFLiteFormatError(f"{origin}: {len(subgraphs)} subgraphs, this reader reads "
+                                "models of exactly one")
+    sg = subgraphs[0]
+    # SubGraph: 0 tensors, 1 inputs, 2 outputs, 3 operators, 4 name.
+    tensors = []
+    for i, t in enumerate(sg.table_vector(0)):
+        # Tensor: 0 shape, 1 type (int8), 2 buffer (uint32), 3 name, 4 quantization,
+        # 5 is_variable, 6 sparsity.
+        name = t.string(3)
+        shape = t.scalar_vector(0, np.int32)
+        type_code = t.scalar(1, "b", 0)
+        if t.has(6):
+            raise TFLiteFormatError(f"tensor '{name}' is sparse (needs DENSIFY), "
+                                    "which this reader does not read")
+        data = None
+        bi = t.scalar(2, "I", 0)
+        if bi >= len(buffers):
+            raise TFLiteFormatError(f"tensor '{name}' names buffer {bi} of {len(buffers)}")
+        raw = buffers[bi] if bi > 0 else None
+        tensor = Tensor(i, name, shape, type_code, None)
+        if raw is not None and len(raw) > 0:
+            expected = int(np.prod(shape, dtype=np.int64)) * np.dtype(tensor.dtype).itemsize
+            if len(raw) != expected:
+                raise TFLiteFormatError(f"tensor '{name}' of shape {tuple(shape)} "
+                                        f"{tensor.type_name} has {len(raw)} bytes of data, "
+                                        f"expected {expected}")
+            tensor.data = np.frombuffer(raw, dtype=np.dtype(tensor.dtype).newbyteorder("<")
+                                        ).reshape(tensor.shape).astype(tensor.dtype)
+        tensors.append(tensor)
+    operators = []
+    for i, op in enumerate(sg.table_vector(3)):
+        # Operator: 0 opcode_index, 1 inputs, 2 outputs, 3 builtin_options_type (the union's
+        # type byte), 4 builtin_options, 5 custom_options.
+        oi = op.scalar(0, "I", 0)
+        if oi >= len(opcodes):
+            raise TFLiteFormatError(f"operator {i} names operator code {oi} of {len(opcodes)}")
+        code, custom = opcodes[oi]
+        operators.append(Operator(i, code, custom, op.scalar_vector(1, np.int32),
+                                  op.scalar_vector(2, np.int32), op.scalar(3, "B", 0),
+                                  op.table(4)))
+    inputs = [int(i) for i in sg.scalar_vector(1, np.int32)]
+    outputs = [int(i) for i in sg.scalar_vector(2, np.int32)]
+    return Model(tensors, operators, inputs, outputs, model.string(3))
