@@ -1,0 +1,171 @@
+// Tests of the per-person pipeline (fishproj/pose/pipeline.hpp) with a geometric crop network
+// that knows the person's true joints: the pipeline must give them back exactly for every
+// projection, carry the 2D joints into the input image, and refuse bad boxes and malformed
+// network output with clear errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fishproj/pose/pipeline.hpp>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include "lenses.hpp"
+#include "skeleton.hpp"
+
+namespace fishproj {
+namespace {
+
+using examples::h36m::kNumJoints;
+
+/// A crop network that sees the truth: it rebuilds the crop camera the pipeline builds (same
+/// box, projection and options) and reports each joint projected into the crop and its offset
+/// from the pelvis in the crop frame. It also checks that the crop it gets has its size.
+struct OracleNetwork {
+  const DoubleSphere<double>& input;
+  Eigen::Vector2i image_size;
+  Box box;
+  Projection projection;
+  examples::Pose joints_cam;
+  int calls = 0;
+  bool bad_sizes = false;  // report one 3D joint fewer than 2D joints
+
+  CropOptions crop_options() const {
+    CropOptions o;
+    o.margin = 0.25;
+    return o;
+  }
+  CropPrediction predict(const ImageView<const std::uint8_t>& crop_rgb) {
+    ++calls;
+    EXPECT_EQ(crop_rgb.width, 256);
+    EXPECT_EQ(crop_rgb.height, 256);
+    EXPECT_EQ(crop_rgb.channels, 3);
+    const auto crop = make_crop_camera(input, image_size, box, projection, crop_options());
+    CropPrediction p;
+    const Eigen::Matrix3Xd in_crop = crop.R_crop_cam * joints_cam;
+    p.uv_crop.resize(2, kNumJoints);
+    for (int j = 0; j < kNumJoints; ++j) {
+      Eigen::Vector2d q;
+      EXPECT_TRUE(crop.camera.project(Eigen::Vector3d(in_crop.col(j)), q));
+      p.uv_crop.col(j) = q;
+    }
+    p.offsets_mm = in_crop.colwise() - in_crop.col(examples::h36m::kPelvis);
+    if (bad_sizes) p.offsets_mm.conservativeResize(3, kNumJoints - 1);
+    p.confidence = Eigen::RowVectorXd::Ones(kNumJoints);
+    p.presence = 1;
+    return p;
+  }
+};
+
+class PipelineTest : public ::testing::Test {
+ protected:
+  const examples::Lens& lens = examples::lens("mv_2p4mp_195");
+  const DoubleSphere<double> camera = lens.camera();
+  const Eigen::Vector2i size{lens.width, lens.height};
+  Image<std::uint8_t> image{lens.width, lens.height, 3, 128};
+
+  /// A standing person `distance_mm` from the camera, `off_axis_deg` to the right of the axis.
+  examples::Pose person(double distance_mm, double off_axis_deg) const {
+    std::mt19937 rng(7);
+    examples::Pose pose =
+        examples::random_pose(examples::PoseKind::kStanding, examples::average_body(), rng);
+    // Body frame: z up, y forward (towards the camera's view). Camera frame: y down, z forward.
+    Eigen::Matrix3d R_cam_body;
+    R_cam_body << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+    const double a = off_axis_deg * EIGEN_PI / 180.0;
+    const Eigen::Vector3d at(distance_mm * std::sin(a), 0, distance_mm * std::cos(a));
+    const Eigen::Vector3d pelvis = pose.col(examples::h36m::kPelvis);
+    return (R_cam_body * (pose.colwise() - pelvis)).colwise() + at;
+  }
+  Box box_of(const examples::Pose& joints) const {
+    Eigen::Matrix2Xd uv(2, kNumJoints);
+    for (int j = 0; j < kNumJoints; ++j) {
+      Eigen::Vector2d q;
+      EXPECT_TRUE(camera.project(Eigen::Vector3d(joints.col(j)), q));
+      uv.col(j) = q;
+    }
+    return examples::person_box(uv, 0.1, size);
+  }
+};
+
+TEST_F(PipelineTest, RecoversTheTruePoseForEveryProjection) {
+  for (const double angle : {0.0, 45.0, 80.0}) {
+    const examples::Pose truth = person(2500, angle);
+    const Box box = box_of(truth);
+    for (Projection p : kProjections) {
+      OracleNetwork net{camera, size, box, p, truth};
+      PersonOptions options;
+      options.projection = p;
+      const PersonEstimate e = estimate_person(net, camera, image.view(), box, options);
+      ASSERT_EQ(net.calls, 1);
+      ASSERT_TRUE(e.pose.ok());
+      EXPECT_EQ(e.projection, p);
+      // Exact input: the solve is a 3x3 linear system in double, so the joints come back to
+      // rounding (1e-6 mm at 2.5 m is a relative 4e-10).
+      EXPECT_LT((e.pose.joints - truth).cwiseAbs().maxCoeff(), 1e-6)
+          << short_name(p) << " at " << angle << " deg";
+      EXPECT_LT((e.root_mm() - Eigen::Vector3d(truth.col(examples::h36m::kPelvis))).norm(), 1e-6);
+      // The 2D joints carried into the image are the true joints' pixels (to the round trip
+      // of project / unproject, well under a micro-pixel).
+      for (int j = 0; j < kNumJoints; ++j) {
+        Eigen::Vector2d q;
+        ASSERT_TRUE(camera.project(Eigen::Vector3d(truth.col(j)), q));
+        ASSERT_TRUE(e.uv_valid[j]);
+        EXPECT_LT((e.uv_input.col(j) - q).norm(), 1e-6);
+      }
+      EXPECT_EQ(e.crop_rgb.width(), 256);
+      EXPECT_GE(e.times.network_ms, 0.0);
+    }
+  }
+}
+
+TEST_F(PipelineTest, HybridRuleFollowsTheBoxAngle) {
+  const examples::Pose near = person(450, 60), far = person(5000, 0);
+  const Box near_box = box_of(near), far_box = box_of(far);
+  OracleNetwork net_far{camera, size, far_box, Projection::kPinhole, far};
+  const PersonEstimate e_far = estimate_person(net_far, camera, image.view(), far_box);
+  EXPECT_LT(e_far.mbba_rad, 110 * EIGEN_PI / 180);
+  EXPECT_EQ(e_far.projection, Projection::kPinhole);
+  OracleNetwork net_near{camera, size, near_box, Projection::kDoubleSphere, near};
+  const PersonEstimate e_near = estimate_person(net_near, camera, image.view(), near_box);
+  EXPECT_GE(e_near.mbba_rad, 110 * EIGEN_PI / 180);
+  EXPECT_EQ(e_near.projection, Projection::kDoubleSphere);
+  EXPECT_LT((e_near.pose.joints - near).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST_F(PipelineTest, RefusesBadBoxesAndMalformedOutput) {
+  const examples::Pose truth = person(2500, 30);
+  const Box box = box_of(truth);
+  OracleNetwork net{camera, size, box, Projection::kPinhole, truth};
+  PersonOptions options;
+  options.projection = Projection::kPinhole;
+  const auto message = [&](const Box& b) {
+    try {
+      estimate_person(net, camera, image.view(), b, options);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(Box{3000, 100, 50, 50}).find("outside the image"), std::string::npos);
+  EXPECT_NE(message(Box{-400, 100, 300, 50}).find("outside the image"), std::string::npos);
+  EXPECT_NE(message(Box{std::nan(""), 100, 50, 50}).find("finite"), std::string::npos);
+  EXPECT_NE(message(Box{100, 100, 0, 50}).find("positive"), std::string::npos);
+  // A box reaching far beyond the lens's domain: its corner cannot be unprojected.
+  EXPECT_NE(message(Box{-1000, 500, 2200, 200}).find("unproject"), std::string::npos);
+  EXPECT_EQ(net.calls, 0);
+
+  net.bad_sizes = true;
+  try {
+    estimate_person(net, camera, image.view(), box, options);
+    ADD_FAILURE() << "no error for a malformed network output";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("the same number"), std::string::npos) << e.what();
+  }
+  Image<std::uint8_t> grey(lens.width, lens.height, 1);
+  EXPECT_THROW(estimate_person(net, camera, grey.view(), box, options), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace fishproj
