@@ -205,8 +205,39 @@ class Model:
                        f"{[self.tensors[i].name for i in self.outputs]})")
 
 
+def needed_operators(model, outputs):
+    """The operators that the tensors `outputs` depend on, in the model's order."""
+    producer = {}
+    for op in model.operators:
+        for o in op.outputs:
+            producer[o] = op
+    needed, stack = set(), list(outputs)
+    while stack:
+        t = stack.pop()
+        op = producer.get(t)
+        if op is None or op.index in needed:
+            continue
+        needed.add(op.index)
+        stack.extend(i for i in op.inputs if i >= 0)
+    return [op for op in model.operators if op.index in needed]
+
+
 def read_model(path_or_bytes):
-    """Reads a .tflite file (path or bytes) into a Model."""
+    """Reads a .tflite file (path or bytes) into a Model; a file it cannot read raises
+    TFLiteFormatError (OSError where the file cannot be opened)."""
+    if isinstance(path_or_bytes, (bytes, bytearray, memoryview)):
+        origin = "the given bytes"
+    else:
+        origin = str(path_or_bytes)
+    try:
+        return _read_model(path_or_bytes)
+    except TFLiteFormatError:
+        raise
+    except (struct.error, ValueError, IndexError, UnicodeDecodeError) as e:
+        raise TFLiteFormatError(f"{origin}: truncated or corrupt TFLite file ({e})") from e
+
+
+def _read_model(path_or_bytes):
     if isinstance(path_or_bytes, (bytes, bytearray, memoryview)):
         buf = bytes(path_or_bytes)
         origin = "the given bytes"

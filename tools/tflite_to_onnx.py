@@ -319,23 +319,6 @@ def convert_reshape(ctx, op):
     ctx.set_output(op, y, len(out_shape) == 4)
 
 
-def needed_operators(model, outputs):
-    """The operators that the tensors `outputs` depend on, in the model's order."""
-    producer = {}
-    for op in model.operators:
-        for o in op.outputs:
-            producer[o] = op
-    needed, stack = set(), list(outputs)
-    while stack:
-        t = stack.pop()
-        op = producer.get(t)
-        if op is None or op.index in needed:
-            continue
-        needed.add(op.index)
-        stack.extend(i for i in op.inputs if i >= 0)
-    return [op for op in model.operators if op.index in needed]
-
-
 def convert(model, input_names=None, output_names=None):
     """Converts a tm.Model into an onnx.ModelProto.
 
@@ -363,7 +346,7 @@ def convert(model, input_names=None, output_names=None):
         graph_inputs.append(helper.make_tensor_value_info(name, TensorProto.FLOAT, shape))
     if input_names:
         raise ConversionError(f"no model input named {sorted(input_names)}")
-    ops = needed_operators(model, [i for i, _ in outputs])
+    ops = tm.needed_operators(model, [i for i, _ in outputs])
     unknown = sorted({op.name for op in ops if op.name not in CONVERTERS})
     if unknown:
         first = next(op for op in ops if op.name in unknown)

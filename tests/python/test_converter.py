@@ -1,0 +1,369 @@
+"""Tests of tools/tflite_to_onnx.py and of the BlazePose conventions docs/network.md states.
+
+Three groups: the converted BlazePose models against the numpy reference interpreter
+(tools/tflite_reference.py) and OpenCV DNN; the models' conventions on the photo; the
+converter on small models built here (each operator path and option, and the errors).
+"""
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import conftest as c
+import tflite_builder as tb
+import tflite_model as tm
+import tflite_reference as ref
+import tflite_to_onnx as t2o
+
+import cv2
+
+OUTPUTS = [("Identity", "landmarks"), ("Identity_1", "presence"),
+           ("Identity_4", "world_landmarks")]
+# Landmark pairs (left, right) swapped by a mirror image.
+MIRROR_PAIRS = [(1, 4), (2, 5), (3, 6), (7, 8), (9, 10)] + [(a, a + 1) for a in range(11, 33, 2)]
+
+_tflite = {}
+
+
+def tflite(variant):
+    if variant not in _tflite:
+        _tflite[variant] = tm.read_model(
+            c.model_path(os.path.join("cache", f"pose_landmark_{variant}.tflite")))
+    return _tflite[variant]
+
+
+def person_input(lo=0.0, hi=1.0, side=c.PERSON_CROP[2], dx=0.0, dy=0.0):
+    cx, cy, _ = c.PERSON_CROP
+    s = side / 256
+    return c.to_input(c.crop(c.photo("basketball1.png"), cx - dx * s, cy - dy * s, side), lo, hi)
+
+
+def sigmoid(v):
+    return 1.0 / (1.0 + np.exp(-v))
+
+
+# --- the converted models against the reference ------------------------------------------
+
+def compare_with_reference(variant, x):
+    """Max abs difference per output of OpenCV DNN (converted model) and the reference."""
+    r = ref.run(tflite(variant), {"input_1": x}, [k for k, _ in OUTPUTS])
+    lm, presence, world = c.run_opencv(f"blazepose_{variant}.onnx", x)
+    got = {"Identity": lm.reshape(1, -1), "Identity_1": np.array([[presence]]),
+           "Identity_4": world.reshape(1, -1)}
+    return {k: (float(np.abs(got[k] - r[k]).max()), float(np.abs(r[k]).max())) for k, _ in OUTPUTS}
+
+
+def check_agreement(diffs):
+    for name, (diff, scale) in diffs.items():
+        # The reference computes in float64, OpenCV in float32 through about 100 layers: its
+        # rounding measured up to 5.2e-6 of the output's largest value over the photo and
+        # uniform-noise inputs (landmarks 1.4e-3 at 262). 2e-5 of the scale leaves a 4x
+        # margin and is still 20x below a tenth of a pixel. presence is a sigmoid output
+        # below 1 (measured differences below 5e-8): 1e-6 absolute.
+        tol = 1e-6 if name == "Identity_1" else 2e-5 * max(scale, 1.0)
+        assert diff <= tol, f"{name}: max |OpenCV - reference| {diff:.3g} > {tol:.3g}"
+
+
+def test_full_model_agrees_with_reference_on_photo_and_noise():
+    noise = np.random.RandomState(7).rand(1, 256, 256, 3).astype(np.float32)
+    for x in (person_input(), noise):
+        diffs = compare_with_reference("full", x)
+        print("full", diffs)
+        check_agreement(diffs)
+
+
+@pytest.mark.parametrize("variant", ["lite", "heavy"])
+def test_lite_and_heavy_agree_with_reference_on_photo(variant):
+    diffs = compare_with_reference(variant, person_input())
+    print(variant, diffs)
+    check_agreement(diffs)
+
+
+def test_reference_computes_the_model_declared_shapes():
+    # The reference checks each operator's result against the shape the model declares: a
+    # misread stride, padding or kernel option would fail here on all operators at once.
+    r = ref.run(tflite("lite"), {"input_1": np.zeros((1, 256, 256, 3), np.float32)})
+    assert {k: v.shape for k, v in r.items()} == {
+        "Identity": (1, 195), "Identity_1": (1, 1), "Identity_2": (1, 256, 256, 1),
+        "Identity_3": (1, 64, 64, 39), "Identity_4": (1, 117)}
+
+
+def test_converted_graph_has_the_interface():
+    import onnx
+    m = onnx.load(c.model_path("blazepose_full.onnx"))
+    dims = lambda v: [d.dim_value for d in v.type.tensor_type.shape.dim]  # noqa: E731
+    assert [(i.name, dims(i)) for i in m.graph.input] == [("input", [1, 3, 256, 256])]
+    assert [(o.name, dims(o)) for o in m.graph.output] == [
+        ("landmarks", [1, 195]), ("presence", [1, 1]), ("world_landmarks", [1, 117])]
+
+
+# --- the conventions ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("variant", ["lite", "full", "heavy"])
+def test_person_high_presence_and_landmarks_in_box(variant):
+    lm, presence, _ = c.run_opencv(f"blazepose_{variant}.onnx", person_input())
+    # MediaPipe's own threshold is 0.5; measured 0.997 (full) to 0.99997 (lite).
+    assert presence > 0.9
+    # Crop pixels (corner origin) -> image pixels.
+    a = c.crop_affine(*c.PERSON_CROP)
+    u = (lm[:33, 0] - 0.5 - a[0, 2]) / a[0, 0]
+    v = (lm[:33, 1] - 0.5 - a[1, 2]) / a[1, 1]
+    x0, y0, x1, y1 = c.PERSON_BOX
+    assert np.all((u >= x0) & (u <= x1) & (v >= y0) & (v <= y1)), np.c_[u, v]
+    # The body fills the box: the landmarks span most of its height (head to feet).
+    assert v.max() - v.min() > 0.8 * (y1 - y0)
+
+
+def test_chessboard_low_presence():
+    board = c.photo("chessboard.png")
+    h, w = board.shape[:2]
+    for variant in ("lite", "full", "heavy"):
+        _, presence, _ = c.run_opencv(f"blazepose_{variant}.onnx",
+                                      c.to_input(c.crop(board, w / 2, h / 2, max(h, w))))
+        # Measured below 1e-6 (full 1e-9); MediaPipe drops poses below 0.5.
+        assert presence < 0.05, (variant, presence)
+
+
+def test_input_range_zero_to_one_scores_higher_than_minus_one_to_one():
+    # MediaPipe's graph feeds [0, 1]; the network agrees: at each of three crop sizes its
+    # presence is higher with [0, 1] than with [-1, 1].
+    for side in (400, 480, 560):
+        _, p01, _ = c.run_opencv("blazepose_full.onnx", person_input(0, 1, side))
+        _, p11, _ = c.run_opencv("blazepose_full.onnx", person_input(-1, 1, side))
+        assert p01 > p11, (side, p01, p11)
+
+
+def test_2d_landmarks_are_crop_pixels():
+    lm, _, _ = c.run_opencv("blazepose_full.onnx", person_input())
+    moved, _, _ = c.run_opencv("blazepose_full.onnx", person_input(dx=20, dy=-10))
+    shift = (moved[:33, :2] - lm[:33, :2]).mean(axis=0)
+    # Content moved by (+20, -10) crop pixels. The network is not exactly shift-equivariant:
+    # per landmark about 2 pixels of scatter, so the mean of 33 has about 0.35; 1 pixel is 3x.
+    assert np.all(np.abs(shift - [20, -10]) < 1.0), shift
+
+
+def test_2d_origin_is_the_top_left_pixel_corner():
+    # Mirroring the crop maps pixel k to 255 - k: a point at x goes to 256 - x if pixel k spans
+    # [k, k + 1] (corner origin), to 255 - x if pixel k's centre is at k. With left and right
+    # landmarks swapped, the mean of x + x' over the body says which.
+    sums = []
+    for side in (440, 480, 520):
+        x = person_input(side=side)
+        a, _, _ = c.run_opencv("blazepose_full.onnx", x)
+        b, _, _ = c.run_opencv("blazepose_full.onnx", np.ascontiguousarray(x[:, :, ::-1]))
+        for i, j in MIRROR_PAIRS:
+            b[[i, j]] = b[[j, i]]
+        sums.append((a[:33, 0] + b[:33, 0]).mean())
+    # Each mean scatters by about 0.35 (2 pixels per landmark over 33); the mean of three is
+    # nearer 256 than 255 by this margin (measured 256.11).
+    assert abs(np.mean(sums) - 256.0) < 0.5, sums
+
+
+def test_visibility_and_presence_columns_are_logits_presence_output_is_activated():
+    lm, presence, _ = c.run_opencv("blazepose_full.onnx", person_input())
+    vis, pres = lm[:33, 3], lm[:33, 4]
+    # Far outside [0, 1]: logits. Through a sigmoid, the visible body is likely visible.
+    assert vis.max() > 3 and pres.max() > 3
+    assert np.median(sigmoid(vis)) > 0.9
+    # The presence output is a probability: the TFLite graph ends it in LOGISTIC.
+    assert 0.0 <= presence <= 1.0
+    m = tflite("full")
+    producer = {o: op for op in m.operators for o in op.outputs}
+    chain, t = [], m.tensor_by_name("Identity_1").index
+    while t in producer and len(chain) < 3:
+        chain.append(producer[t].name)
+        t = producer[t].inputs[0]
+    assert chain[:2] == ["RESHAPE", "LOGISTIC"], chain
+
+
+@pytest.mark.parametrize("variant", ["lite", "full", "heavy"])
+def test_world_landmarks_metres_hip_centred_x_right_y_down_z_away(variant):
+    lm, _, w = c.run_opencv(f"blazepose_{variant}.onnx", person_input())
+    # Origin between the hips (measured within 3 mm); 1 cm leaves a 3x margin.
+    assert np.linalg.norm((w[23] + w[24]) / 2) < 0.01
+    # Metres: an adult's shoulder width and nose-to-ankle height (measured 0.27-0.36 m and
+    # 1.41-1.44 m), with wide bounds: the point is the unit, not the person.
+    assert 0.2 < np.linalg.norm(w[11] - w[12]) < 0.5
+    assert 1.1 < np.linalg.norm(w[0] - (w[27] + w[28]) / 2) < 1.9
+    # Y down: head above hips above ankles.
+    assert w[0, 1] < -0.4 and w[27, 1] > 0.4 and w[28, 1] > 0.4
+    # Axes follow the crop's: X with the 2D x, Y with the 2D y, Z with the 2D depth z
+    # (measured correlations 0.96 to 0.999 over the 33 body landmarks).
+    for axis in range(3):
+        assert np.corrcoef(lm[:33, axis], w[:33, axis])[0, 1] > 0.9, axis
+    # Z away from the camera: the hands hold the ball in front of the chest.
+    assert w[15, 2] < -0.1 and w[16, 2] < -0.1
+
+
+def test_auxiliary_landmarks():
+    lm, _, _ = c.run_opencv("blazepose_full.onnx", person_input())
+    # Not body landmarks: visibility logits near -19 and a 2D z of 0 (measured |z| < 1.1).
+    assert np.all(lm[33:, 3] < -10) and np.all(np.abs(lm[33:, 2]) < 2)
+    # 33: the hip centre (measured 0.3 pixels from the midpoint of 23 and 24).
+    assert np.linalg.norm(lm[33, :2] - (lm[23, :2] + lm[24, :2]) / 2) < 2
+    # 34: above the head.
+    assert lm[34, 1] < lm[0, 1] - 10
+    # 36 and 38 on the wrists (measured 0.1 pixels), 35 and 37 near them (8-9 pixels).
+    assert np.linalg.norm(lm[36, :2] - lm[15, :2]) < 1
+    assert np.linalg.norm(lm[38, :2] - lm[16, :2]) < 1
+    assert np.linalg.norm(lm[35, :2] - lm[15, :2]) < 20
+    assert np.linalg.norm(lm[37, :2] - lm[16, :2]) < 20
+
+
+# --- the converter on small models ---------------------------------------------------------
+
+RNG = np.random.RandomState(3)
+F32 = np.float32
+
+
+def weights(*shape):
+    return (RNG.randn(*shape) * 0.5).astype(F32)
+
+
+def conv_options(padding, stride, activation=0, dilation=(1, 1)):
+    return {0: ("b", padding), 1: ("i", stride[1]), 2: ("i", stride[0]), 3: ("b", activation),
+            4: ("i", dilation[1]), 5: ("i", dilation[0])}
+
+
+def single_op_model(case):
+    """(tensors, ops) of a model with one input 'x' (index 0) and one output (the last)."""
+    x = ("x", (1, 9, 11, 4), F32, None)
+    if case == "conv_same_stride2_relu6":
+        return [x, ("w", (6, 3, 3, 4), np.float16, weights(6, 3, 3, 4)),
+                ("wf", (6, 3, 3, 4), F32, None), ("b", (6,), F32, weights(6)),
+                ("y", (1, 5, 6, 6), F32, None)], [
+            tb.Op(6, [1], [2]),
+            tb.Op(3, [0, 2, 3], [4], "Conv2DOptions", conv_options(0, (2, 2), 3))]
+    if case == "conv_valid_dilated_relu":
+        return [x, ("w", (5, 3, 2, 4), F32, weights(5, 3, 2, 4)), ("b", (5,), F32, weights(5)),
+                ("y", (1, 5, 9, 5), F32, None)], [
+            tb.Op(3, [0, 1, 2], [3], "Conv2DOptions", conv_options(1, (1, 1), 1, (2, 2)))]
+    if case == "depthwise_multiplier2":
+        return [x, ("w", (1, 3, 3, 8), F32, weights(1, 3, 3, 8)), ("b", (8,), F32, weights(8)),
+                ("y", (1, 5, 6, 8), F32, None)], [
+            tb.Op(4, [0, 1, 2], [3], "DepthwiseConv2DOptions",
+                  {0: ("b", 0), 1: ("i", 2), 2: ("i", 2), 3: ("i", 2), 4: ("b", 0)})]
+    if case == "add_constant_channels_relu_n1":
+        return [x, ("c", (4,), F32, weights(4)), ("y", (1, 9, 11, 4), F32, None)], [
+            tb.Op(0, [0, 1], [2], "AddOptions", {0: ("b", 2)})]
+    if case == "pad_asymmetric":
+        return [x, ("p", (4, 2), np.int32, [[0, 0], [1, 2], [0, 3], [0, 0]]),
+                ("y", (1, 12, 14, 4), F32, None)], [tb.Op(34, [0, 1], [2])]
+    if case in ("resize_half_pixel", "resize_align_corners", "resize_asymmetric"):
+        flags = {"resize_half_pixel": (False, True), "resize_align_corners": (True, False),
+                 "resize_asymmetric": (False, False)}[case]
+        return [x, ("s", (2,), np.int32, [20, 17]), ("y", (1, 20, 17, 4), F32, None)], [
+            tb.Op(23, [0, 1], [2], "ResizeBilinearOptions",
+                  {2: ("B", flags[0]), 3: ("B", flags[1])})]
+    if case in ("maxpool_same", "maxpool_valid"):
+        padding, out = (0, (1, 5, 6, 4)) if case == "maxpool_same" else (1, (1, 4, 5, 4))
+        return [x, ("y", out, F32, None)], [
+            tb.Op(17, [0], [1], "Pool2DOptions",
+                  {0: ("b", padding), 1: ("i", 2), 2: ("i", 2), 3: ("i", 3), 4: ("i", 3),
+                   5: ("b", 0)})]
+    if case == "reshape_pixels_then_logistic":
+        return [x, ("shape", (2,), np.int32, [1, 396]), ("r", (1, 396), F32, None),
+                ("y", (1, 396), F32, None)], [
+            tb.Op(22, [0, 1], [2], "ReshapeOptions", {0: ("[i]", [1, 396])}),
+            tb.Op(14, [2], [3])]
+    if case == "output_4d":
+        return [x, ("c", (1, 9, 11, 4), F32, weights(1, 9, 11, 4)),
+                ("y", (1, 9, 11, 4), F32, None)], [
+            tb.Op(0, [0, 1], [2], "AddOptions", {0: ("b", 0)})]
+    raise KeyError(case)
+
+
+CASES = ["conv_same_stride2_relu6", "conv_valid_dilated_relu", "depthwise_multiplier2",
+         "add_constant_channels_relu_n1", "pad_asymmetric", "resize_half_pixel",
+         "resize_align_corners", "resize_asymmetric", "maxpool_same", "maxpool_valid",
+         "reshape_pixels_then_logistic", "output_4d"]
+
+
+def build_single(case):
+    tensors, ops = single_op_model(case)
+    return tb.build(tensors, ops, [0], [len(tensors) - 1])
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_small_model_converted_agrees_with_reference(case, tmp_path):
+    model = tm.read_model(build_single(case))
+    onnx_model = t2o.convert(model)
+    path = tmp_path / "m.onnx"
+    path.write_bytes(onnx_model.SerializeToString())
+    net = cv2.dnn.readNetFromONNX(str(path))
+    x = (RNG.randn(1, 9, 11, 4) * 4).astype(F32)  # wide enough to reach RELU6's top
+    out_name = model.tensors[model.outputs[0]].name
+    expected = ref.run(model, {"x": x})[out_name]
+    net.setInput(np.ascontiguousarray(x.transpose(0, 3, 1, 2)))
+    got = net.forward(out_name)
+    assert got.shape == expected.shape
+    # float32 against float64 on a handful of sums of at most 36 terms of size ~10: 1e-5.
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-5)
+
+
+def test_reader_reads_what_the_builder_wrote():
+    model = tm.read_model(build_single("depthwise_multiplier2"))
+    assert [(t.name, t.shape, t.type_name) for t in model.tensors] == [
+        ("x", (1, 9, 11, 4), "FLOAT32"), ("w", (1, 3, 3, 8), "FLOAT32"),
+        ("b", (8,), "FLOAT32"), ("y", (1, 5, 6, 8), "FLOAT32")]
+    (op,) = model.operators
+    assert (op.name, op.inputs, op.outputs) == ("DEPTHWISE_CONV_2D", [0, 1, 2], [3])
+    assert (op.opt_int(1), op.opt_int(2), op.opt_int(3)) == (2, 2, 2)
+    assert model.tensors[1].data.shape == (1, 3, 3, 8)
+
+
+def unknown_op_model(code, custom=""):
+    tensors = [("x", (1, 4, 4, 2), F32, None), ("t", (1, 4, 4, 2), F32, None),
+               ("y", (1, 4, 4, 2), F32, None)]
+    ops = [tb.Op(14, [0], [1]), tb.Op(code, [1], [2], custom=custom)]
+    return tb.build(tensors, ops, [0], [2])
+
+
+@pytest.mark.parametrize("code,custom,name", [(28, "", "TANH"), (5, "", "DEPTH_TO_SPACE"),
+                                              (32, "MyOp", "CUSTOM 'MyOp'"),
+                                              (150, "", "builtin operator 150")])
+def test_unknown_operator_fails_with_its_name(code, custom, name):
+    with pytest.raises(t2o.ConversionError, match=f"cannot convert operator {name}"):
+        t2o.convert(tm.read_model(unknown_op_model(code, custom)))
+
+
+def test_unknown_operator_fails_on_the_command_line(tmp_path):
+    src = tmp_path / "m.tflite"
+    src.write_bytes(unknown_op_model(28))
+    dst = tmp_path / "m.onnx"
+    p = subprocess.run([sys.executable, os.path.join(c.ROOT, "tools", "tflite_to_onnx.py"),
+                        str(src), str(dst)], capture_output=True, text=True)
+    assert p.returncode == 1
+    assert "cannot convert operator TANH" in p.stderr and "operator 1" in p.stderr, p.stderr
+    assert not dst.exists()
+
+
+def test_unknown_option_fails_with_its_name():
+    tensors, ops = single_op_model("conv_valid_dilated_relu")
+    ops[0].options[3] = ("b", 5)  # fused activation SIGN_BIT
+    with pytest.raises(t2o.ConversionError, match="fused activation SIGN_BIT"):
+        t2o.convert(tm.read_model(tb.build(tensors, ops, [0], [3])))
+    tensors, ops = single_op_model("resize_half_pixel")
+    ops[0].options[2] = ("B", True)
+    with pytest.raises(t2o.ConversionError, match="align_corners and half_pixel_centers"):
+        t2o.convert(tm.read_model(tb.build(tensors, ops, [0], [2])))
+
+
+def test_operator_not_needed_by_the_kept_outputs_is_not_converted():
+    # Output 't' does not depend on the unknown operator: keeping only it converts.
+    model = tm.read_model(unknown_op_model(28))
+    onnx_model = t2o.convert(model, output_names={"t": "t"})
+    assert [o.name for o in onnx_model.graph.output] == ["t"]
+
+
+def test_bad_files_fail_clearly():
+    good = build_single("pad_asymmetric")
+    with pytest.raises(tm.TFLiteFormatError, match="TFL3"):
+        tm.read_model(good[:4] + b"XXXX" + good[8:])
+    with pytest.raises(tm.TFLiteFormatError):
+        tm.read_model(good[:len(good) // 2])
+    with pytest.raises(tm.TFLiteFormatError, match="too short"):
+        tm.read_model(b"TFL3")
