@@ -38,3 +38,14 @@ add_test(NAME consumer.add_subdirectory
   COMMAND ${CMAKE_COMMAND} ${_consumer_common} -DMODE=add_subdirectory
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 600)
+
+# The model converter's tests (tools/, Python): the converted BlazePose models against the
+# numpy reference and OpenCV DNN, and the converter on small generated models. They need the
+# models of scripts/setup_models.sh (and fail naming it where they are missing). Not in the
+# sanitizer build: they load no code compiled here, so ASan/UBSan would check nothing.
+if(NOT FISHPROJ_SANITIZE)
+  add_test(NAME python.converter
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.converter PROPERTIES TIMEOUT 600
+    ENVIRONMENT "FISHPROJ_MODELS_DIR=${PROJECT_SOURCE_DIR}/models;PYTHONDONTWRITEBYTECODE=1")
+endif()
