@@ -105,7 +105,7 @@ def test_converted_graph_has_the_interface():
 @pytest.mark.parametrize("variant", ["lite", "full", "heavy"])
 def test_person_high_presence_and_landmarks_in_box(variant):
     lm, presence, _ = c.run_opencv(f"blazepose_{variant}.onnx", person_input())
-    # MediaPipe's own threshold is 0.5; measured 0.997 (full) to 0.99997 (lite).
+    # MediaPipe's own threshold is 0.5; measured 0.994 (full) to 0.99996 (lite, heavy).
     assert presence > 0.9
     # Crop pixels (corner origin) -> image pixels.
     a = c.crop_affine(*c.PERSON_CROP)
@@ -123,7 +123,7 @@ def test_chessboard_low_presence():
     for variant in ("lite", "full", "heavy"):
         _, presence, _ = c.run_opencv(f"blazepose_{variant}.onnx",
                                       c.to_input(c.crop(board, w / 2, h / 2, max(h, w))))
-        # Measured below 1e-6 (full 1e-9); MediaPipe drops poses below 0.5.
+        # Measured 1e-12 (lite, full) and 1.3e-3 (heavy); MediaPipe drops poses below 0.5.
         assert presence < 0.05, (variant, presence)
 
 
@@ -158,7 +158,7 @@ def test_2d_origin_is_the_top_left_pixel_corner():
             b[[i, j]] = b[[j, i]]
         sums.append((a[:33, 0] + b[:33, 0]).mean())
     # Each mean scatters by about 0.35 (2 pixels per landmark over 33); the mean of three is
-    # nearer 256 than 255 by this margin (measured 256.11).
+    # nearer 256 than 255 by this margin (measured 256.01).
     assert abs(np.mean(sums) - 256.0) < 0.5, sums
 
 
@@ -182,9 +182,9 @@ def test_visibility_and_presence_columns_are_logits_presence_output_is_activated
 @pytest.mark.parametrize("variant", ["lite", "full", "heavy"])
 def test_world_landmarks_metres_hip_centred_x_right_y_down_z_away(variant):
     lm, _, w = c.run_opencv(f"blazepose_{variant}.onnx", person_input())
-    # Origin between the hips (measured within 3 mm); 1 cm leaves a 3x margin.
+    # Origin between the hips (measured within 3.3 mm); 1 cm leaves a 3x margin.
     assert np.linalg.norm((w[23] + w[24]) / 2) < 0.01
-    # Metres: an adult's shoulder width and nose-to-ankle height (measured 0.27-0.36 m and
+    # Metres: an adult's shoulder width and nose-to-ankle height (measured 0.26-0.36 m and
     # 1.41-1.44 m), with wide bounds: the point is the unit, not the person.
     assert 0.2 < np.linalg.norm(w[11] - w[12]) < 0.5
     assert 1.1 < np.linalg.norm(w[0] - (w[27] + w[28]) / 2) < 1.9
@@ -200,7 +200,7 @@ def test_world_landmarks_metres_hip_centred_x_right_y_down_z_away(variant):
 
 def test_auxiliary_landmarks():
     lm, _, _ = c.run_opencv("blazepose_full.onnx", person_input())
-    # Not body landmarks: visibility logits near -19 and a 2D z of 0 (measured |z| < 1.1).
+    # Not body landmarks: visibility logits near -19 and a 2D z near 0 (measured |z| < 0.3).
     assert np.all(lm[33:, 3] < -10) and np.all(np.abs(lm[33:, 2]) < 2)
     # 33: the hip centre (measured 0.3 pixels from the midpoint of 23 and 24).
     assert np.linalg.norm(lm[33, :2] - (lm[23, :2] + lm[24, :2]) / 2) < 2
