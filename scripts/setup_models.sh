@@ -26,6 +26,9 @@ tarball="mediapipe-pose-$version.tgz"
 python=/usr/bin/python3
 cache="$dir/cache"
 mkdir -p "$cache"
+# One set-up at a time per folder (test and demo runs may start together).
+exec 9>"$dir/.setup_models.lock"
+flock 9
 
 if ! echo "$sha256  $cache/$tarball" | sha256sum -c --status 2>/dev/null; then
   if ! command -v npm >/dev/null 2>&1; then

@@ -92,6 +92,9 @@ class _Context:
         if i in self.name:
             return self.name[i], self.nchw.get(i, False)
         value = np.asarray(self.const[i], dtype=np.float32)
+        if value.ndim in (2, 3) and value.size > 1:
+            raise ConversionError(f"constant '{self.tensor(i).name}' of shape {value.shape}: "
+                                  "only 4-D, per-channel and scalar constants broadcast")
         if value.ndim == 4:
             return self.add_initializer(value.transpose(0, 3, 1, 2), "const"), True
         if value.ndim == 1 and value.size > 1:
@@ -244,9 +247,9 @@ def convert_add(ctx, op):
     a, a_nchw = ctx.operand(op.inputs[0])
     b, b_nchw = ctx.operand(op.inputs[1])
     shapes = [ctx.tensor(i).shape for i in op.inputs]
-    if shapes[0] != shapes[1] and not (a_nchw is None or b_nchw is None):
-        raise ConversionError(f"{describe(op)}: broadcast of shapes {shapes[0]} and "
-                              f"{shapes[1]} is not supported")
+    if shapes[0] != shapes[1] and all(i in ctx.name for i in op.inputs):
+        raise ConversionError(f"{describe(op)}: broadcast of two computed tensors of shapes "
+                              f"{shapes[0]} and {shapes[1]} is not supported")
     y = ctx.node("Add", [a, b], "add")
     ctx.set_output(op, _fused_activation(ctx, op, y, op.opt_byte(0)),
                    bool(a_nchw) or bool(b_nchw))
@@ -399,7 +402,7 @@ def main(argv=None):
     except (ConversionError, tm.TFLiteFormatError, KeyError, OSError) as e:
         print(f"tflite_to_onnx: {args.tflite}: {e}", file=sys.stderr)
         return 1
-    tmp = args.onnx + ".tmp"
+    tmp = f"{args.onnx}.{os.getpid()}.tmp"
     onnx.save(onnx_model, tmp)
     os.replace(tmp, args.onnx)
     print(f"tflite_to_onnx: wrote {args.onnx} ({len(onnx_model.graph.node)} nodes)")

@@ -229,7 +229,9 @@ def conv_options(padding, stride, activation=0, dilation=(1, 1)):
 
 
 def single_op_model(case):
-    """(tensors, ops) of a model with one input 'x' (index 0) and one output (the last)."""
+    """(tensors, ops) of a model with one input 'x' (index 0) and one output (the last).
+    Its weights, and the test input drawn after them, depend on the case only."""
+    RNG.seed(sum(case.encode()))
     x = ("x", (1, 9, 11, 4), F32, None)
     if case == "conv_same_stride2_relu6":
         return [x, ("w", (6, 3, 3, 4), np.float16, weights(6, 3, 3, 4)),
@@ -249,6 +251,10 @@ def single_op_model(case):
     if case == "add_constant_channels_relu_n1":
         return [x, ("c", (4,), F32, weights(4)), ("y", (1, 9, 11, 4), F32, None)], [
             tb.Op(0, [0, 1], [2], "AddOptions", {0: ("b", 2)})]
+    if case == "add_constant_pixel_broadcast":
+        return [x, ("c", (1, 1, 1, 4), F32, weights(1, 1, 1, 4)),
+                ("y", (1, 9, 11, 4), F32, None)], [
+            tb.Op(0, [1, 0], [2], "AddOptions", {0: ("b", 0)})]
     if case == "pad_asymmetric":
         return [x, ("p", (4, 2), np.int32, [[0, 0], [1, 2], [0, 3], [0, 0]]),
                 ("y", (1, 12, 14, 4), F32, None)], [tb.Op(34, [0, 1], [2])]
@@ -277,7 +283,7 @@ def single_op_model(case):
 
 
 CASES = ["conv_same_stride2_relu6", "conv_valid_dilated_relu", "depthwise_multiplier2",
-         "add_constant_channels_relu_n1", "pad_asymmetric", "resize_half_pixel",
+         "add_constant_channels_relu_n1", "add_constant_pixel_broadcast", "pad_asymmetric", "resize_half_pixel",
          "resize_align_corners", "resize_asymmetric", "maxpool_same", "maxpool_valid",
          "reshape_pixels_then_logistic", "output_4d"]
 
@@ -300,8 +306,12 @@ def test_small_model_converted_agrees_with_reference(case, tmp_path):
     net.setInput(np.ascontiguousarray(x.transpose(0, 3, 1, 2)))
     got = net.forward(out_name)
     assert got.shape == expected.shape
-    # float32 against float64 on a handful of sums of at most 36 terms of size ~10: 1e-5.
-    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-5)
+    # float32 against float64: sums of at most 36 terms, and (Resize) source positions in
+    # float32, whose rounding times the slope between pixels gives up to 8.2e-6 at values of
+    # 11 here (1.1e-5 at 16 on other data): 1e-5 of (1 + the largest value) leaves a margin of
+    # about 10.
+    tol = 1e-5 * (1.0 + np.abs(expected).max())
+    np.testing.assert_allclose(got, expected, rtol=0, atol=tol)
 
 
 def test_reader_reads_what_the_builder_wrote():
@@ -349,6 +359,14 @@ def test_unknown_option_fails_with_its_name():
     tensors, ops = single_op_model("resize_half_pixel")
     ops[0].options[2] = ("B", True)
     with pytest.raises(t2o.ConversionError, match="align_corners and half_pixel_centers"):
+        t2o.convert(tm.read_model(tb.build(tensors, ops, [0], [2])))
+
+
+def test_unsupported_broadcast_fails_clearly():
+    tensors = [("x", (1, 9, 11, 4), F32, None), ("c", (11, 4), F32, weights(11, 4)),
+               ("y", (1, 9, 11, 4), F32, None)]
+    ops = [tb.Op(0, [0, 1], [2], "AddOptions", {0: ("b", 0)})]
+    with pytest.raises(t2o.ConversionError, match="constant 'c' of shape"):
         t2o.convert(tm.read_model(tb.build(tensors, ops, [0], [2])))
 
 
