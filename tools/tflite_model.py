@@ -72,6 +72,8 @@ class _Table:
             raise TFLiteFormatError(f"vtable of the table at byte {pos} lies outside the file")
         self.vtable = vtable
         self.vtable_size = struct.unpack_from("<H", buf, vtable)[0]
+        if vtable + self.vtable_size > len(buf):
+            raise TFLiteFormatError(f"vtable at byte {vtable} runs past the end of the file")
 
     def _field_pos(self, field):
         slot = 4 + 2 * field
@@ -85,12 +87,18 @@ class _Table:
 
     def scalar(self, field, fmt, default):
         p = self._field_pos(field)
-        return default if p is None else struct.unpack_from("<" + fmt, self.buf, p)[0]
+        if p is None:
+            return default
+        if p + struct.calcsize("<" + fmt) > len(self.buf):
+            raise TFLiteFormatError(f"field at byte {p} lies outside the file")
+        return struct.unpack_from("<" + fmt, self.buf, p)[0]
 
     def _indirect(self, field):
         p = self._field_pos(field)
         if p is None:
             return None
+        if p + 4 > len(self.buf):
+            raise TFLiteFormatError(f"field at byte {p} lies outside the file")
         target = p + struct.unpack_from("<I", self.buf, p)[0]
         if target + 4 > len(self.buf):
             raise TFLiteFormatError(f"offset at byte {p} points outside the file")
@@ -121,6 +129,8 @@ class _Table:
         if p is None:
             return []
         n = struct.unpack_from("<I", self.buf, p)[0]
+        if p + 4 + 4 * n > len(self.buf):
+            raise TFLiteFormatError(f"vector at byte {p} runs past the end of the file")
         out = []
         for i in range(n):
             e = p + 4 + 4 * i
@@ -132,6 +142,8 @@ class _Table:
         if p is None:
             return default
         n = struct.unpack_from("<I", self.buf, p)[0]
+        if p + 4 + n > len(self.buf):
+            raise TFLiteFormatError(f"string at byte {p} runs past the end of the file")
         return bytes(self.buf[p + 4:p + 4 + n]).decode("utf-8", errors="replace")
 
 
@@ -319,4 +331,12 @@ def _read_model(path_or_bytes):
                                   op.table(4)))
     inputs = [int(i) for i in sg.scalar_vector(1, np.int32)]
     outputs = [int(i) for i in sg.scalar_vector(2, np.int32)]
+    n = len(tensors)
+    for what, indices, optional in ([("subgraph inputs", inputs, False),
+                                     ("subgraph outputs", outputs, False)] +
+                                    [(f"operator {op.index} ({op.name})", op.inputs + op.outputs,
+                                      True) for op in operators]):
+        for i in indices:
+            if not (0 <= i < n or (optional and i == -1)):
+                raise TFLiteFormatError(f"{origin}: {what} name tensor {i} of {n}")
     return Model(tensors, operators, inputs, outputs, model.string(3))

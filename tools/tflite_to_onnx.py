@@ -91,6 +91,8 @@ class _Context:
         vector -> C x 1 x 1 so it broadcasts over NCHW)."""
         if i in self.name:
             return self.name[i], self.nchw.get(i, False)
+        if i not in self.const:
+            self.activation(i)  # raises: neither computed nor constant
         value = np.asarray(self.const[i], dtype=np.float32)
         if value.ndim in (2, 3) and value.size > 1:
             raise ConversionError(f"constant '{self.tensor(i).name}' of shape {value.shape}: "
@@ -114,11 +116,19 @@ def describe(op):
 CONVERTERS = {}
 
 
-def converter(tflite_name):
-    """Registers the function that converts the TFLite operator `tflite_name`."""
+def converter(tflite_name, inputs=1):
+    """Registers the function that converts the TFLite operator `tflite_name`, which reads at
+    least `inputs` inputs and writes one output."""
 
     def register(fn):
-        CONVERTERS[tflite_name] = fn
+        def checked(ctx, op):
+            given = [i for i in op.inputs[:inputs] if i >= 0]
+            if len(given) < inputs or len(op.outputs) != 1:
+                raise ConversionError(f"{describe(op)}: {len(op.inputs)} inputs and "
+                                      f"{len(op.outputs)} outputs, expected {inputs} and 1")
+            fn(ctx, op)
+
+        CONVERTERS[tflite_name] = checked
         return fn
 
     return register
@@ -157,6 +167,9 @@ def same_padding(size, kernel, stride, dilation):
 
 
 def _pads(ctx, op, padding_code, in_shape, kh, kw, sh, sw, dh, dw):
+    if min(kh, kw, sh, sw, dh, dw) < 1:
+        raise ConversionError(f"{describe(op)}: kernel {kh}x{kw}, stride {sh}x{sw}, dilation "
+                              f"{dh}x{dw}: each must be at least 1")
     padding = tm.PADDINGS.get(padding_code)
     if padding == "VALID":
         return [0, 0, 0, 0]
@@ -170,9 +183,22 @@ def _pads(ctx, op, padding_code, in_shape, kh, kw, sh, sw, dh, dw):
 def _bias(ctx, op, channels):
     if len(op.inputs) > 2 and op.inputs[2] >= 0:
         b = np.asarray(ctx.constant(op, 2), np.float32).reshape(-1)
+        if b.size != channels:
+            raise ConversionError(f"{describe(op)}: bias of {b.size} values for {channels} "
+                                  "output channels")
     else:
         b = np.zeros(channels, np.float32)
     return ctx.add_initializer(b, "bias")
+
+
+def _constant_of_shape(ctx, op, k, shape, what):
+    """Constant input k of op, checked to have `shape` (None: any size on that axis)."""
+    value = np.asarray(ctx.constant(op, k))
+    if value.ndim != len(shape) or any(s is not None and s != d
+                                       for s, d in zip(shape, value.shape)):
+        raise ConversionError(f"{describe(op)}: {what} of shape {value.shape}, expected "
+                              f"{tuple('any' if s is None else s for s in shape)}")
+    return value
 
 
 def _check_4d_input(ctx, op):
@@ -199,13 +225,13 @@ def convert_dequantize(ctx, op):
                    ctx.nchw.get(op.inputs[0], False))
 
 
-@converter("CONV_2D")
+@converter("CONV_2D", inputs=2)
 def convert_conv_2d(ctx, op):
     # Conv2DOptions: 0 padding, 1 stride_w, 2 stride_h, 3 fused_activation_function,
     # 4 dilation_w_factor, 5 dilation_h_factor.
     in_shape = _check_4d_input(ctx, op)
-    w = np.asarray(ctx.constant(op, 1), np.float32)  # OHWI
-    o, kh, kw, ci = w.shape
+    w = _constant_of_shape(ctx, op, 1, (None, None, None, None), "filter").astype(np.float32)
+    o, kh, kw, ci = w.shape  # OHWI
     if ci != in_shape[3]:
         raise ConversionError(f"{describe(op)}: filter of {ci} input channels on an input of "
                               f"{in_shape[3]} (grouped convolution is not supported)")
@@ -219,13 +245,13 @@ def convert_conv_2d(ctx, op):
     ctx.set_output(op, _fused_activation(ctx, op, y, op.opt_byte(3)), True)
 
 
-@converter("DEPTHWISE_CONV_2D")
+@converter("DEPTHWISE_CONV_2D", inputs=2)
 def convert_depthwise_conv_2d(ctx, op):
     # DepthwiseConv2DOptions: 0 padding, 1 stride_w, 2 stride_h, 3 depth_multiplier,
     # 4 fused_activation_function, 5 dilation_w_factor, 6 dilation_h_factor.
     in_shape = _check_4d_input(ctx, op)
-    w = np.asarray(ctx.constant(op, 1), np.float32)  # 1HWO, O = C * depth_multiplier
-    _, kh, kw, o = w.shape
+    w = _constant_of_shape(ctx, op, 1, (1, None, None, None), "filter").astype(np.float32)
+    _, kh, kw, o = w.shape  # 1HWO, O = C * depth_multiplier
     c = in_shape[3]
     if o % c != 0:
         raise ConversionError(f"{describe(op)}: {o} output channels on {c} input channels")
@@ -241,7 +267,7 @@ def convert_depthwise_conv_2d(ctx, op):
     ctx.set_output(op, _fused_activation(ctx, op, y, op.opt_byte(4)), True)
 
 
-@converter("ADD")
+@converter("ADD", inputs=2)
 def convert_add(ctx, op):
     # AddOptions: 0 fused_activation_function.
     a, a_nchw = ctx.operand(op.inputs[0])
@@ -255,22 +281,23 @@ def convert_add(ctx, op):
                    bool(a_nchw) or bool(b_nchw))
 
 
-@converter("PAD")
+@converter("PAD", inputs=2)
 def convert_pad(ctx, op):
     _check_4d_input(ctx, op)
-    p = np.asarray(ctx.constant(op, 1), np.int64).reshape(4, 2)  # NHWC rows of (before, after)
+    # NHWC rows of (before, after).
+    p = _constant_of_shape(ctx, op, 1, (4, 2), "paddings").astype(np.int64)
     nchw = p[[0, 3, 1, 2]]
     pads = ctx.add_initializer(np.concatenate([nchw[:, 0], nchw[:, 1]]).astype(np.int64), "pads")
     ctx.set_output(op, ctx.node("Pad", [ctx.activation(op.inputs[0]), pads], "pad",
                                 mode="constant"), True)
 
 
-@converter("RESIZE_BILINEAR")
+@converter("RESIZE_BILINEAR", inputs=2)
 def convert_resize_bilinear(ctx, op):
     # ResizeBilinearOptions: 0 new_height, 1 new_width (both deprecated), 2 align_corners,
     # 3 half_pixel_centers.
     in_shape = _check_4d_input(ctx, op)
-    size = np.asarray(ctx.constant(op, 1), np.int64).reshape(-1)
+    size = _constant_of_shape(ctx, op, 1, (2,), "size").astype(np.int64)
     align, half = op.opt_bool(2), op.opt_bool(3)
     if align and half:
         raise ConversionError(f"{describe(op)}: align_corners and half_pixel_centers together")
@@ -306,7 +333,7 @@ def convert_logistic(ctx, op):
                    ctx.nchw.get(op.inputs[0], False))
 
 
-@converter("RESHAPE")
+@converter("RESHAPE", inputs=1)
 def convert_reshape(ctx, op):
     i, o = op.inputs[0], op.outputs[0]
     in_shape, out_shape = ctx.tensor(i).shape, ctx.tensor(o).shape
@@ -372,7 +399,11 @@ def convert(model, input_names=None, output_names=None):
     onnx_model = helper.make_model(graph, producer_name="fishproj tflite_to_onnx",
                                    opset_imports=[helper.make_opsetid("", OPSET)])
     onnx_model.ir_version = 7  # the IR of opset 13, which onnx 1.12 and OpenCV 4.6 read
-    onnx.checker.check_model(onnx_model, full_check=True)
+    try:
+        onnx.checker.check_model(onnx_model, full_check=True)
+    except (onnx.checker.ValidationError, onnx.shape_inference.InferenceError) as e:
+        raise ConversionError(f"the ONNX checker rejects the converted graph (are the model's "
+                              f"tensor shapes consistent?): {e}") from e
     return onnx_model
 
 

@@ -377,6 +377,27 @@ def test_operator_not_needed_by_the_kept_outputs_is_not_converted():
     assert [o.name for o in onnx_model.graph.output] == ["t"]
 
 
+@pytest.mark.parametrize("case", ["conv_same_stride2_relu6", "depthwise_multiplier2",
+                                  "resize_half_pixel", "reshape_pixels_then_logistic"])
+def test_corrupt_files_fail_with_the_readers_or_converters_error(case):
+    # Random bytes overwritten (1 to 3 per file, fixed seed): every file either converts or
+    # fails with TFLiteFormatError / ConversionError, never with another exception or a hang.
+    good = build_single(case)
+    rng = np.random.RandomState(11)
+    outcomes = {"converted": 0, "TFLiteFormatError": 0, "ConversionError": 0}
+    for _ in range(300):
+        b = bytearray(good)
+        for _ in range(rng.randint(1, 4)):
+            b[rng.randint(len(b))] = rng.randint(256)
+        try:
+            t2o.convert(tm.read_model(bytes(b)))
+            outcomes["converted"] += 1
+        except (tm.TFLiteFormatError, t2o.ConversionError) as e:
+            assert str(e)
+            outcomes[type(e).__name__] += 1
+    assert outcomes["TFLiteFormatError"] > 0 and outcomes["ConversionError"] > 0, outcomes
+
+
 def test_bad_files_fail_clearly():
     good = build_single("pad_asymmetric")
     with pytest.raises(tm.TFLiteFormatError, match="TFL3"):
