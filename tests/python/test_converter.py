@@ -12,13 +12,13 @@ import sys
 import numpy as np
 import pytest
 
-import conftest as c
-import tflite_builder as tb
-import tflite_model as tm
-import tflite_reference as ref
-import tflite_to_onnx as t2o
-
-import cv2
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import converter_testing as c  # noqa: E402  (puts tools/ on the path too)
+import cv2  # noqa: E402
+import tflite_builder as tb  # noqa: E402
+import tflite_model as tm  # noqa: E402
+import tflite_reference as ref  # noqa: E402
+import tflite_to_onnx as t2o  # noqa: E402
 
 OUTPUTS = [("Identity", "landmarks"), ("Identity_1", "presence"),
            ("Identity_4", "world_landmarks")]

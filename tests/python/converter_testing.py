@@ -1,4 +1,6 @@
-"""Shared set-up of the converter tests: import paths, the models folder, the photos and crops.
+"""Helpers of the converter tests: import paths, the models folder, the photos and crops.
+(Not a conftest.py: the Python module's tests under python/tests have their own, and two
+conftest modules would clash in one pytest run.)
 
 The models folder is FISHPROJ_MODELS_DIR, else models/ at the repository root; it is made by
 scripts/setup_models.sh. Tests that need a model fail (not skip) with that hint when it is
