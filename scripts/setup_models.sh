@@ -59,8 +59,9 @@ for variant in lite full heavy; do
         "package/pose_landmark_$variant.tflite"
     touch "$tflite"
   fi
-  if [ -s "$onnx" ] && [ "$onnx" -nt "$tflite" ] && [ "$onnx" -nt "$root/tools/tflite_to_onnx.py" ] \
-     && [ "$onnx" -nt "$root/tools/tflite_model.py" ]; then
+  if [ -s "$onnx" ] && [ "$onnx" -nt "$tflite" ] \
+       && [ "$onnx" -nt "$root/tools/tflite_to_onnx.py" ] \
+       && [ "$onnx" -nt "$root/tools/tflite_model.py" ]; then
     continue
   fi
   "$python" "$root/tools/tflite_to_onnx.py" "$tflite" "$onnx" --input input_1=input \

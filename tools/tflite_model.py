@@ -303,7 +303,6 @@ def _read_model(path_or_bytes):
         if t.has(6):
             raise TFLiteFormatError(f"tensor '{name}' is sparse (needs DENSIFY), "
                                     "which this reader does not read")
-        data = None
         bi = t.scalar(2, "I", 0)
         if bi >= len(buffers):
             raise TFLiteFormatError(f"tensor '{name}' names buffer {bi} of {len(buffers)}")

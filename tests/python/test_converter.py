@@ -283,9 +283,9 @@ def single_op_model(case):
 
 
 CASES = ["conv_same_stride2_relu6", "conv_valid_dilated_relu", "depthwise_multiplier2",
-         "add_constant_channels_relu_n1", "add_constant_pixel_broadcast", "pad_asymmetric", "resize_half_pixel",
-         "resize_align_corners", "resize_asymmetric", "maxpool_same", "maxpool_valid",
-         "reshape_pixels_then_logistic", "output_4d"]
+         "add_constant_channels_relu_n1", "add_constant_pixel_broadcast", "pad_asymmetric",
+         "resize_half_pixel", "resize_align_corners", "resize_asymmetric", "maxpool_same",
+         "maxpool_valid", "reshape_pixels_then_logistic", "output_4d"]
 
 
 def build_single(case):
