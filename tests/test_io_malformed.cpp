@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <fishproj/io/formats.hpp>
+#include <fstream>
 #include <functional>
+#include <sstream>
 #include <string>
 
 namespace fio = fishproj::io;
@@ -181,4 +183,53 @@ TEST(MalformedText, BasaltStructure) {
                "value0.intrinsics[0].intrinsics.alpha", "expected a number, got boolean true");
   expect_error([] { fio::parse_basalt("[1, 2]", "b.json"); }, "b.json", "",
                "expected an object with \"value0\"");
+}
+
+// Numbers beyond what a reader can hold: a FileError naming where they are, like any other
+// damage (JSON numbers beyond double's range once escaped as nlohmann::json::out_of_range, and
+// an OpenCV matrix of 2^32 x 2^32 overflowed rows * cols).
+TEST(MalformedText, NumbersOutOfRange) {
+  const auto basalt = [](const std::string& text) {
+    return [text] { fio::parse_basalt(text, "b.json"); };
+  };
+  expect_error(basalt("1e999"), "b.json", "line 1, column 1", "1e999 is out of double's range");
+  expect_error(basalt("{\"value0\":{\"intrinsics\":[{\"camera_type\":\"ds\",\n"
+                      "\"intrinsics\":{\"fx\":-1e999}}]}}"),
+               "b.json", "line 2, column 20", "-1e999 is out of double's range");
+  expect_error([] { fio::parse_calibration("{\"value0\": [1e400]}", "b.json"); }, "b.json",
+               "line 1, column 13", "1e400 is out of double's range");
+
+  // Finite but beyond the models' ranges (detail::intrinsics_valid()).
+  const std::string ds =
+      R"({"value0": {"intrinsics": [{"camera_type": "ds", "intrinsics": {"fx": FX, "fy": 300,
+          "cx": CX, "cy": 240, "xi": 0.1, "alpha": 0.6}}], "resolution": [[640, 480]]}})";
+  const auto with = [&](const std::string& fx, const std::string& cx) {
+    std::string s = ds;
+    s.replace(s.find("FX"), 2, fx);
+    s.replace(s.find("CX"), 2, cx);
+    return basalt(s);
+  };
+  EXPECT_NO_THROW(with("1e12", "-1e12")());
+  expect_error(with("1e300", "320"), "b.json", "value0.intrinsics[0].intrinsics.fx",
+               "fx 1.0e+300 is out of range [1.0e-06, 1.0e+12]");
+  expect_error(with("5.43e-312", "320"), "b.json", "value0.intrinsics[0].intrinsics.fx",
+               "is out of range [1.0e-06, 1.0e+12]");
+  expect_error(with("300", "2e12"), "b.json", "value0.intrinsics[0].intrinsics.cx",
+               "cx 2.0e+12 is out of range [-1.0e+12, 1.0e+12]");
+  const std::string kb4 =
+      R"({"value0": {"intrinsics": [{"camera_type": "kb4", "intrinsics": {"fx": 300, "fy": 300,
+          "cx": 320, "cy": 240, "k1": 0.1, "k2": 0, "k3": 1e246, "k4": 0}}],
+          "resolution": [[640, 480]]}})";
+  expect_error(basalt(kb4), "b.json", "value0.intrinsics[0].intrinsics.k3",
+               "k3 1.0e+246 is out of range [-100.0, 100.0]");
+
+  std::ifstream in(kData + "opencv_fisheye.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string opencv = text.str();
+  ASSERT_NE(opencv.find("rows: 3"), std::string::npos);
+  opencv.replace(opencv.find("rows: 3"), 7, "rows: 4294967296");
+  opencv.replace(opencv.find("cols: 3"), 7, "cols: 4294967296");
+  expect_error([&] { fio::parse_opencv_fisheye(opencv, "o.yaml"); }, "o.yaml", "K",
+               "expected 9 elements, got 4294967296 x 4294967296");
 }

@@ -22,12 +22,13 @@ namespace fishproj {
 /// \f[ \pi^{-1}(\mathbf{u}) = \frac{(\sin\varphi,\; h,\; \cos\varphi)^\top}{\sqrt{1 + h^2}},
 ///     \qquad \Theta = \{\mathbf{u} \mid |\varphi| \le \pi\}. \f]
 ///
-/// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$ or not finite), NaN or
-/// infinite inputs, inputs whose magnitude T cannot square with full precision (the origin
-/// among them; detail::point_norm2_in_range(), detail::image_norm2_in_range()), and inputs
-/// outside \f$\Omega\f$ / \f$\Theta\f$. When true, the outputs and Jacobians are finite.
-/// When false, the outputs (and requested Jacobians) are still written with the closed-form
-/// expressions evaluated at the input; they may be non-finite and must not be used.
+/// Validity: false for out-of-range parameters (\f$f_x, f_y \notin [10^{-6}, 10^{12}]\f$, \f$|c_x|,
+/// |c_y| > 10^{12}\f$ or not finite), NaN or infinite inputs, inputs whose magnitude T cannot
+/// square with full precision (the origin among them; detail::point_norm2_in_range(),
+/// detail::image_norm2_in_range()), and inputs outside \f$\Omega\f$ / \f$\Theta\f$. When true, the
+/// outputs and Jacobians are finite. When false, the outputs (and requested Jacobians) are still
+/// written with the closed-form expressions evaluated at the input; they may be non-finite and must
+/// not be used.
 template <class T>
 class CentralCylindrical {
  public:
@@ -42,7 +43,7 @@ class CentralCylindrical {
 
   const Params& params() const { return params_; }
   Params& params() { return params_; }
-  /// True when fx, fy > 0 and all parameters are finite.
+  /// True when all parameters are finite, fx, fy in [1e-6, 1e12] and |cx|, |cy| <= 1e12.
   bool params_valid() const { return detail::intrinsics_valid(params_); }
 
   /// Projects a 3D point to pixels; optional 2x3 and 2x4 Jacobians.

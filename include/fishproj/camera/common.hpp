@@ -150,11 +150,35 @@ inline OffAxis<T> off_axis(const T& x, const T& y, const T& z) {
   return a;
 }
 
-/// Checks the four intrinsics every model starts with: fx, fy > 0, all finite.
+/// The focal lengths every model takes, in pixels per normalised unit: [1e-6, 1e12]. Far
+/// wider than any lens (a 1e6-pixel image of a 1e-6 rad field of view is a focal length of
+/// 1e12), narrow enough that with the principal point bound below no pixel, ray or Jacobian
+/// of a valid input overflows in float or double, and 1 / f is a normal number (a subnormal
+/// or 1e300 focal length passed "> 0" and gave infinite rays or pixels).
+template <class T>
+inline T min_focal_length() {
+  return T(1e-6);
+}
+template <class T>
+inline T max_focal_length() {
+  return T(1e12);
+}
+/// The largest |cx|, |cy| every model takes, in pixels: 1e12 (the bound of the focal lengths:
+/// far outside any image, yet a pixel fx * mx + cx stays finite).
+template <class T>
+inline T max_principal_point() {
+  return T(1e12);
+}
+
+/// Checks the four intrinsics every model starts with: all finite, fx, fy within
+/// [min_focal_length(), max_focal_length()], |cx|, |cy| <= max_principal_point().
 template <class Params>
 inline bool intrinsics_valid(const Params& p) {
   using T = typename Params::Scalar;
-  return all_finite(p) && p[0] > T(0) && p[1] > T(0);
+  const T f_min = min_focal_length<T>(), f_max = max_focal_length<T>();
+  const T c_max = max_principal_point<T>();
+  return all_finite(p) && p[0] >= f_min && p[0] <= f_max && p[1] >= f_min && p[1] <= f_max &&
+         p[2] >= -c_max && p[2] <= c_max && p[3] >= -c_max && p[3] <= c_max;
 }
 
 /// uv = (fx * mx + cx, fy * my + cy).

@@ -33,15 +33,15 @@ namespace fishproj {
 /// pinhole.
 ///
 /// Validity: both functions return false when the parameters are out of range
-/// (\f$f_x, f_y \le 0\f$, \f$\xi \notin [-1, 1]\f$, \f$\alpha \notin [0, 1]\f$, or not finite),
-/// when an input coordinate is NaN or infinite, when its magnitude is beyond what T squares
-/// with full precision (the origin among them; detail::point_norm2_in_range(),
-/// detail::image_norm2_in_range()), or outside \f$\Omega\f$ / \f$\Theta\f$, less an ulp at
-/// their edges where the output or the Jacobian would be infinite (\f$n \le \epsilon d_1\f$;
-/// \f$1 - (2\alpha - 1) r^2 \le \epsilon\f$). \f$\Theta\f$ reaches slightly beyond the
-/// image of \f$\Omega\f$ (the paper's two bounds are not exact inverses): those pixels
-/// unproject to rays that project() rejects. When true, the outputs and Jacobians are finite.
-/// When false the outputs (and requested Jacobians) are still written with the closed-form
+/// (\f$f_x, f_y \notin [10^{-6}, 10^{12}]\f$, \f$|c_x|, |c_y| > 10^{12}\f$, \f$\xi \notin [-1,
+/// 1]\f$, \f$\alpha \notin [0, 1]\f$, or not finite), when an input coordinate is NaN or infinite,
+/// when its magnitude is beyond what T squares with full precision (the origin among them;
+/// detail::point_norm2_in_range(), detail::image_norm2_in_range()), or outside \f$\Omega\f$ /
+/// \f$\Theta\f$, less an ulp at their edges where the output or the Jacobian would be infinite
+/// (\f$n \le \epsilon d_1\f$; \f$1 - (2\alpha - 1) r^2 \le \epsilon\f$). \f$\Theta\f$ reaches
+/// slightly beyond the image of \f$\Omega\f$ (the paper's two bounds are not exact inverses): those
+/// pixels unproject to rays that project() rejects. When true, the outputs and Jacobians are
+/// finite. When false the outputs (and requested Jacobians) are still written with the closed-form
 /// expressions evaluated at the input; they may be non-finite and must not be used.
 ///
 /// \tparam T float, double, ceres::Jet, or any scalar with the usual operators.
@@ -59,7 +59,8 @@ class DoubleSphere {
 
   const Params& params() const { return params_; }
   Params& params() { return params_; }
-  /// True when fx, fy > 0, xi in [-1, 1], alpha in [0, 1] and all parameters are finite.
+  /// True when all parameters are finite, fx, fy in [1e-6, 1e12], |cx|, |cy| <= 1e12,
+  /// xi in [-1, 1] and alpha in [0, 1].
   bool params_valid() const {
     return detail::intrinsics_valid(params_) && params_[4] >= T(-1) && params_[4] <= T(1) &&
            params_[5] >= T(0) && params_[5] <= T(1);
@@ -103,8 +104,16 @@ bool DoubleSphere<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::MatrixB
   const T d1 = sqrt(rho2 + z * z);
   const T k = xi * d1 + z;
   const T d2 = sqrt(rho2 + k * k);
-  const T n = alpha * d2 + (T(1) - alpha) * k;
-  const T n_inv = T(1) / n;
+  // n = alpha d2 + (1 - alpha) k, as num / den. For k < 0 the two terms cancel (towards the
+  // negative axis with alpha = 0.5, where n ~ rho^2: the pixels far from the centre), so there
+  // n = (alpha^2 rho^2 + (2 alpha - 1) k^2) / (alpha d2 - (1 - alpha) k), the same value with
+  // a positive denominator; its numerator cancels only for alpha < 0.5 next to the domain's
+  // edge, where n does vanish.
+  const bool k_negative = k < T(0);
+  const T num = k_negative ? alpha * alpha * rho2 + (T(2) * alpha - T(1)) * (k * k)
+                           : alpha * d2 + (T(1) - alpha) * k;
+  const T den = k_negative ? alpha * d2 - (T(1) - alpha) * k : T(1);
+  const T n_inv = den / num;
   const T mx = x * n_inv, my = y * n_inv;
   detail::write_pixel(params_, mx, my, uv);
 
@@ -134,7 +143,7 @@ bool DoubleSphere<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::MatrixB
   // Where n vanishes on the boundary (xi < 0 with alpha < 0.5, the image is unbounded there as
   // a pinhole's at 90 degrees), n > eps d1 keeps uv and its Jacobians finite.
   return params_valid() && detail::point_norm2_in_range(rho2 + z * z) &&
-         z > -projection_bound() * d1 && n > detail::epsilon<T>() * d1;
+         z > -projection_bound() * d1 && num > detail::epsilon<T>() * d1 * den;
 }
 
 template <class T>

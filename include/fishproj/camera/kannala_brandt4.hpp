@@ -35,10 +35,10 @@ namespace fishproj {
 /// image the lens polynomial maps one-to-one. Where \f$\theta_d^2 < \sqrt{\epsilon}\f$ the
 /// second-order series around the centre is used.
 ///
-/// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$ or any parameter not
-/// finite), NaN or infinite inputs, points whose magnitude T cannot square with full precision
-/// (the origin among them; see detail::point_norm2_in_range()), points within
-/// \f$\epsilon \lVert \mathbf{p} \rVert\f$ of the negative axis, and inputs outside
+/// Validity: false for out-of-range parameters (\f$f_x, f_y \notin [10^{-6}, 10^{12}]\f$, \f$|c_x|,
+/// |c_y| > 10^{12}\f$ or any parameter not finite), NaN or infinite inputs, points whose magnitude
+/// T cannot square with full precision (the origin among them; see detail::point_norm2_in_range()),
+/// points within \f$\epsilon \lVert \mathbf{p} \rVert\f$ of the negative axis, and inputs outside
 /// \f$\Omega\f$ / \f$\Theta\f$. The projection is valid beyond a fold of the polynomial
 /// (where it is no longer one-to-one), the unprojection only before it. When true, the outputs
 /// and Jacobians are finite. When false, the outputs (and requested Jacobians) are still
@@ -63,8 +63,20 @@ class KannalaBrandt4 {
 
   const Params& params() const { return params_; }
   Params& params() { return params_; }
-  /// True when fx, fy > 0 and all parameters are finite.
-  bool params_valid() const { return detail::intrinsics_valid(params_); }
+  /// The largest |k_i| taken: 100. Lenses have |k_i| of order 1. The bound keeps every
+  /// output of a valid input finite in float: theta_d / rho, up to
+  /// pi (1 + 100 (pi^2 + pi^4 + pi^6 + pi^8)) / (eps |p|) = 1e26 next to the negative axis of
+  /// the smallest points, times the largest focal length is 1e38 at most (coefficients near
+  /// 1e246 made pixels and Jacobians of valid points infinite even in double).
+  static T max_coefficient() { return T(100); }
+  /// True when all parameters are finite, fx, fy in [1e-6, 1e12], |cx|, |cy| <= 1e12 and
+  /// |k_i| <= max_coefficient().
+  bool params_valid() const {
+    const T k_max = max_coefficient();
+    bool ok = detail::intrinsics_valid(params_);
+    for (int i = 4; i < kNumParams; ++i) ok = ok && params_[i] >= -k_max && params_[i] <= k_max;
+    return ok;
+  }
 
   /// Projects a 3D point to pixels; optional 2x3 and 2x8 Jacobians.
   template <class D1, class D2, class J1 = std::nullptr_t, class J2 = std::nullptr_t>

@@ -23,8 +23,9 @@ namespace fishproj {
 /// defined on the whole image plane.
 ///
 /// Validity: both functions return false when the parameters are out of range
-/// (\f$f_x, f_y \le 0\f$ or any parameter not finite), when an input coordinate is NaN or
-/// infinite, when the input's magnitude is beyond what T represents with full precision
+/// (\f$f_x, f_y \notin [10^{-6}, 10^{12}]\f$, \f$|c_x|, |c_y| > 10^{12}\f$ or any parameter not
+/// finite), when an input coordinate is NaN or infinite, when the input's magnitude is beyond what
+/// T represents with full precision
 /// (\f$\lVert\mathbf{p}\rVert^2\f$ outside detail::point_norm2_in_range(), for double
 /// \f$7\cdot10^{-139} \le \lVert\mathbf{p}\rVert \le 10^{146}\f$;
 /// \f$m_x^2 + m_y^2\f$ outside detail::image_norm2_in_range()), or when the input is outside
@@ -47,7 +48,7 @@ class Pinhole {
 
   const Params& params() const { return params_; }
   Params& params() { return params_; }
-  /// True when fx, fy > 0 and all parameters are finite.
+  /// True when all parameters are finite, fx, fy in [1e-6, 1e12] and |cx|, |cy| <= 1e12.
   bool params_valid() const { return detail::intrinsics_valid(params_); }
 
   /// Projects a 3D point to pixels; optional 2x3 and 2x4 Jacobians.

@@ -121,6 +121,21 @@ inline nlohmann::json parse_json(const std::string& text, const std::string& fil
     if (at == std::string::npos || colon == std::string::npos) throw FileError(file, "", what);
     throw FileError(file, what.substr(at + 3, colon - at - 3),
                     what.substr(colon + 2) + " (truncated or not JSON)");
+  } catch (const nlohmann::json::out_of_range& e) {
+    // The one other error of parse(): a number beyond double's range, what() "[json.exception.
+    // out_of_range.406] number overflow parsing 'TOKEN'"; the field is where TOKEN first occurs.
+    const std::string what = e.what();
+    const auto open = what.find('\'');
+    const std::string token =
+        open == std::string::npos ? "" : what.substr(open + 1, what.rfind('\'') - open - 1);
+    const auto pos = token.empty() ? std::string::npos : text.find(token);
+    if (pos == std::string::npos) throw FileError(file, "", what);
+    const auto line_start = text.rfind('\n', pos);
+    const std::size_t line =
+        1 + std::size_t(std::count(text.begin(), text.begin() + long(pos), '\n'));
+    const std::size_t column = pos - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
+    throw FileError(file, "line " + std::to_string(line) + ", column " + std::to_string(column),
+                    "the number " + token + " is out of double's range");
   }
 }
 

@@ -104,10 +104,32 @@ inline std::optional<std::pair<int, std::string>> find_bad_param(const AnyCamera
   }
   for (int i = 0; i < 2; ++i) {
     if (!(p[i] > 0)) return bad(i, format_double(p[i]) + " is not positive");
+    const double f_min = fishproj::detail::min_focal_length<double>();
+    const double f_max = fishproj::detail::max_focal_length<double>();
+    if (p[i] < f_min || p[i] > f_max) {
+      return bad(i, format_double(p[i]) + " is out of range [" + format_double(f_min) + ", " +
+                        format_double(f_max) + "]");
+    }
+  }
+  for (int i = 2; i < 4; ++i) {
+    const double c_max = fishproj::detail::max_principal_point<double>();
+    if (std::abs(p[i]) > c_max) {
+      return bad(i, format_double(p[i]) + " is out of range [-" + format_double(c_max) + ", " +
+                        format_double(c_max) + "]");
+    }
   }
   if (camera.name() == DoubleSphere<double>::kName) {
     if (!(p[4] >= -1 && p[4] <= 1)) return bad(4, format_double(p[4]) + " is out of range [-1, 1]");
     if (!(p[5] >= 0 && p[5] <= 1)) return bad(5, format_double(p[5]) + " is out of range [0, 1]");
+  }
+  if (camera.name() == KannalaBrandt4<double>::kName) {
+    const double k_max = KannalaBrandt4<double>::max_coefficient();
+    for (int i = 4; i < 8; ++i) {
+      if (std::abs(p[i]) > k_max) {
+        return bad(i, format_double(p[i]) + " is out of range [-" + format_double(k_max) + ", " +
+                          format_double(k_max) + "]");
+      }
+    }
   }
   if (!camera.params_valid()) return bad(0, "and the other parameters are invalid together");
   return std::nullopt;

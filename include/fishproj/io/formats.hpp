@@ -54,24 +54,33 @@ inline Format detect_format(const std::string& text, const std::string& file) {
                   "basalt JSON (value0: ...) or an OpenCV fisheye YAML (K, D)");
 }
 
+/// Every camera of a calibration given as text, whatever its format (recognised as
+/// detect_format() does, `file` naming it there and in errors); `size` is the image size for
+/// OpenCV files that have none. The format found goes to `format` when given.
+/// \throws FileError as the format's reader.
+inline std::vector<CameraCalibration> parse_calibration(
+    const std::string& text, const std::string& file = "<calibration>",
+    std::optional<ImageSize> size = std::nullopt, Format* format = nullptr) {
+  const Format f = detect_format(text, file);
+  if (format) *format = f;
+  switch (f) {
+    case Format::kalibr:
+      return parse_kalibr(text, file);
+    case Format::basalt:
+      return parse_basalt(text, file);
+    case Format::opencv_fisheye:
+      return {parse_opencv_fisheye(text, file, size)};
+  }
+  return {};
+}
+
 /// Every camera of the calibration file at `path`, whatever its format; `size` is the image
 /// size for OpenCV files that have none. The format found goes to `format` when given.
 /// \throws FileError as the format's reader.
 inline std::vector<CameraCalibration> read_calibration(const std::string& path,
                                                        std::optional<ImageSize> size = std::nullopt,
                                                        Format* format = nullptr) {
-  const std::string text = detail::read_text_file(path);
-  const Format f = detect_format(text, path);
-  if (format) *format = f;
-  switch (f) {
-    case Format::kalibr:
-      return parse_kalibr(text, path);
-    case Format::basalt:
-      return parse_basalt(text, path);
-    case Format::opencv_fisheye:
-      return {parse_opencv_fisheye(text, path, size)};
-  }
-  return {};
+  return parse_calibration(detail::read_text_file(path), path, size, format);
 }
 
 /// The format a file is written in, from its extension: .json is basalt, .yaml / .yml Kalibr.

@@ -84,7 +84,8 @@ inline std::vector<double> opencv_matrix(const YamlField& m, int count) {
   const long long rows = m.at("rows").integer(), cols = m.at("cols").integer();
   const std::string dt = m.at("dt").text();
   if (dt != "d" && dt != "f") m.at("dt").fail("expected 'd' or 'f', got '" + dt + "'");
-  if (rows < 1 || cols < 1 || rows * cols != count) {
+  // Each side bounded before the product, which could overflow for sides of 2^32 and more.
+  if (rows < 1 || cols < 1 || rows > count || cols > count || rows * cols != count) {
     m.fail("expected " + std::to_string(count) + " elements, got " + std::to_string(rows) + " x " +
            std::to_string(cols));
   }

@@ -179,8 +179,12 @@ struct Kernel<DoubleSphere<T>> {
     const P kk = k_ * k_;
     const P d2 = sqrt(rho2 + kk);
     const P ad2 = P(alpha) * d2;
-    const P n = ad2 + P(one_minus_alpha) * k_;
-    const P n_inv = T(1) / n;
+    const P bk = P(one_minus_alpha) * k_;
+    // n = num / den as DoubleSphere::project: without the cancellation where k < 0.
+    const Mask<T> k_negative = k_ < P(T(0));
+    const P num = select(k_negative, P(alpha_sq) * rho2 + P(two_alpha_minus_one) * kk, ad2 + bk);
+    const P den = select(k_negative, ad2 - bk, P(T(1)));
+    const P n_inv = den / num;
     const P mx = x * n_inv, my = y * n_inv;
     k.pixel(mx, my, uv);
     if constexpr (kJac) {
@@ -190,7 +194,7 @@ struct Kernel<DoubleSphere<T>> {
       k.d_uv_d_point(n_inv - mx * x * c_n, -mx * y * c_n, -mx * e * n_inv,  //
                      -my * x * c_n, n_inv - my * y * c_n, -my * e * n_inv, j);
     }
-    return point_norm2_in_range(rho2 + zz) & (z > P(minus_w2) * d1) & (n > P(eps) * d1);
+    return point_norm2_in_range(rho2 + zz) & (z > P(minus_w2) * d1) & (num > P(eps) * d1 * den);
   }
 
   template <bool kJac>

@@ -1,0 +1,250 @@
+// Camera models at the edges of their parameter ranges: parameters beyond the documented
+// bounds (focal lengths outside [1e-6, 1e12], principal points beyond 1e12, KB4 coefficients
+// beyond 100, subnormal and near-overflow values among them) are invalid, and at the bounds
+// themselves a true flag still means finite outputs and Jacobians for inputs over the whole
+// representable range. Also the double-sphere round trip far from the centre with alpha = 0.5,
+// where the projection's denominator once cancelled.
+#include <gtest/gtest.h>
+
+#include <Eigen/Core>
+#include <cmath>
+#include <fishproj/camera/batch.hpp>
+#include <limits>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace fishproj {
+namespace {
+
+template <class Model>
+class CameraExtreme : public testing::Test {};
+
+using Models =
+    testing::Types<Pinhole<float>, Pinhole<double>, Equidistant<float>, Equidistant<double>,
+                   DoubleSphere<float>, DoubleSphere<double>, CentralCylindrical<float>,
+                   CentralCylindrical<double>, EquidistantCylindrical<float>,
+                   EquidistantCylindrical<double>, KannalaBrandt4<float>, KannalaBrandt4<double>>;
+TYPED_TEST_SUITE(CameraExtreme, Models);
+
+template <class Model>
+constexpr bool kIsDs = std::is_same_v<Model, DoubleSphere<typename Model::Scalar>>;
+template <class Model>
+constexpr bool kIsKb4 = std::is_same_v<Model, KannalaBrandt4<typename Model::Scalar>>;
+
+/// An ordinary camera of the model: 300 px focal lengths, a 640 x 480 image.
+template <class Model>
+typename Model::Params ordinary() {
+  using T = typename Model::Scalar;
+  typename Model::Params p = Model::Params::Zero();
+  p.template head<4>() << T(300), T(300), T(320), T(240);
+  if constexpr (kIsDs<Model>) p.template tail<2>() << T(0.2), T(0.6);
+  if constexpr (kIsKb4<Model>) p.template tail<4>() << T(0.01), T(-0.002), T(4e-4), T(-5e-5);
+  return p;
+}
+
+template <class Model>
+void expect_invalid(const typename Model::Params& p, const std::string& what) {
+  using T = typename Model::Scalar;
+  const Model cam(p);
+  EXPECT_FALSE(cam.params_valid()) << what;
+  Eigen::Matrix<T, 2, 1> uv;
+  Eigen::Matrix<T, 3, 1> ray;
+  EXPECT_FALSE(cam.project(Eigen::Matrix<T, 3, 1>(T(0.1), T(0.2), T(1)), uv)) << what;
+  EXPECT_FALSE(cam.unproject(Eigen::Matrix<T, 2, 1>(T(0), T(0)), ray)) << what;
+}
+
+TYPED_TEST(CameraExtreme, ParametersBeyondTheBoundsAreInvalid) {
+  using Model = TypeParam;
+  using T = typename Model::Scalar;
+  const auto good = ordinary<Model>();
+  ASSERT_TRUE(Model(good).params_valid());
+  const T tiny = std::numeric_limits<T>::denorm_min(), max = std::numeric_limits<T>::max();
+  for (int i = 0; i < 2; ++i) {
+    for (const T f : {tiny, T(std::numeric_limits<T>::min()), T(0.99e-6), T(1.01e12), max}) {
+      auto p = good;
+      p[i] = f;
+      expect_invalid<Model>(p, "f" + std::to_string(i) + " = " + std::to_string(double(f)));
+    }
+    for (const T f : {T(1e-6), T(1e12)}) {  // the bounds are in the range
+      auto p = good;
+      p[i] = f;
+      EXPECT_TRUE(Model(p).params_valid()) << i << " = " << double(f);
+    }
+  }
+  for (int i = 2; i < 4; ++i) {
+    for (const T c : {T(1.01e12), T(-1.01e12), max, -max}) {
+      auto p = good;
+      p[i] = c;
+      expect_invalid<Model>(p, "c" + std::to_string(i) + " = " + std::to_string(double(c)));
+    }
+    for (const T c : {T(1e12), T(-1e12)}) {
+      auto p = good;
+      p[i] = c;
+      EXPECT_TRUE(Model(p).params_valid()) << i << " = " << double(c);
+    }
+  }
+  if constexpr (kIsKb4<Model>) {
+    for (int i = 4; i < 8; ++i) {
+      for (const T k : {T(100.01), T(-100.01), max}) {
+        auto p = good;
+        p[i] = k;
+        expect_invalid<Model>(p, "k" + std::to_string(i - 3) + " = " + std::to_string(double(k)));
+      }
+      auto p = good;
+      p[i] = T(-100);
+      EXPECT_TRUE(Model(p).params_valid()) << i;
+    }
+  }
+}
+
+// The inputs that broke the contract before the bounds, in double.
+TEST(CameraExtremeCases, FoundByFuzzing) {
+  Eigen::Vector3d ray;
+  Eigen::Vector2d uv;
+  Eigen::Matrix<double, 3, 2> d_ray_d_uv;
+  const CentralCylindrical<double> cc(Eigen::Vector4d(200, 5.43e-312, 1.86e-307, 0));
+  EXPECT_FALSE(cc.unproject(Eigen::Vector2d(0, 0), ray, &d_ray_d_uv));
+  const Pinhole<double> ph(Eigen::Vector4d(300, 4.46e304, 320, 240));
+  EXPECT_FALSE(ph.project(Eigen::Vector3d(1, 2, 3), uv));
+  KannalaBrandt4<double>::Params k;
+  k << 300, 300, 320, 240, 1e246, 0, 0, 0;
+  EXPECT_FALSE(KannalaBrandt4<double>(k).project(Eigen::Vector3d(1, 2, 3), uv));
+}
+
+/// Values of every sign and magnitude T holds, 10^-e to 10^e in steps of 10^step, and 0.
+template <class T>
+std::vector<T> magnitudes(int step) {
+  const int e = std::numeric_limits<T>::max_exponent10;
+  std::vector<T> out = {T(0)};
+  for (int i = -e; i <= e; i += step) {
+    out.push_back(T(std::pow(10.0, i)));
+    out.push_back(-T(std::pow(10.0, i)));
+  }
+  return out;
+}
+
+/// Cameras at the corners of the parameter ranges.
+template <class Model>
+std::vector<typename Model::Params> extreme_cameras() {
+  using T = typename Model::Scalar;
+  std::vector<typename Model::Params> out;
+  for (const T f : {T(1e-6), T(1), T(1e12)}) {
+    for (const T c : {T(-1e12), T(0), T(1e12)}) {
+      auto p = ordinary<Model>();
+      p.template head<4>() << f, T(1e-6) + f / T(2), c, -c;
+      if constexpr (kIsDs<Model>) {
+        for (const T xi : {T(-1), T(0), T(1)}) {
+          for (const T alpha : {T(0), T(0.5), T(1)}) {
+            p.template tail<2>() << xi, alpha;
+            out.push_back(p);
+          }
+        }
+      } else if constexpr (kIsKb4<Model>) {
+        for (const T k : {T(-100), T(0), T(100)}) {
+          p.template tail<4>() << k, -k, k, k;
+          out.push_back(p);
+        }
+      } else {
+        out.push_back(p);
+      }
+    }
+  }
+  return out;
+}
+
+TYPED_TEST(CameraExtreme, TrueFlagMeansFiniteOutputsAtTheBounds) {
+  using Model = TypeParam;
+  using T = typename Model::Scalar;
+  // About 50 values: every 25th power of ten in double, every 3rd in float.
+  const std::vector<T> values = magnitudes<T>(std::numeric_limits<T>::max_exponent10 / 12);
+  int valid_points = 0, valid_pixels = 0;
+  for (const auto& params : extreme_cameras<Model>()) {
+    const Model cam(params);
+    ASSERT_TRUE(cam.params_valid()) << params.transpose();
+    for (const T x : values) {
+      for (const T y : {T(0), x, T(-1)}) {
+        for (const T z : values) {
+          const Eigen::Matrix<T, 3, 1> p(x, y, z);
+          Eigen::Matrix<T, 2, 1> uv;
+          Eigen::Matrix<T, 2, 3> d_uv_d_point;
+          Eigen::Matrix<T, 2, Model::kNumParams> d_uv_d_params;
+          if (cam.project(p, uv, &d_uv_d_point, &d_uv_d_params)) {
+            ++valid_points;
+            ASSERT_TRUE(uv.allFinite() && d_uv_d_point.allFinite() && d_uv_d_params.allFinite())
+                << "params " << params.transpose() << " point " << p.transpose();
+          }
+        }
+        // Pixels: raw values, and the principal point plus the focal length times them.
+        for (const Eigen::Matrix<T, 2, 1>& uv :
+             {Eigen::Matrix<T, 2, 1>(x, y),
+              Eigen::Matrix<T, 2, 1>(params[2] + params[0] * x, params[3] + params[1] * y)}) {
+          Eigen::Matrix<T, 3, 1> ray;
+          Eigen::Matrix<T, 3, 2> d_ray_d_uv;
+          Eigen::Matrix<T, 3, Model::kNumParams> d_ray_d_params;
+          if (cam.unproject(uv, ray, &d_ray_d_uv, &d_ray_d_params)) {
+            ++valid_pixels;
+            ASSERT_TRUE(ray.allFinite() && d_ray_d_uv.allFinite() && d_ray_d_params.allFinite())
+                << "params " << params.transpose() << " pixel " << uv.transpose();
+          }
+        }
+      }
+    }
+  }
+  // Not vacuous: many of the inputs are valid (a point in front at ordinary scale, at least).
+  EXPECT_GT(valid_points, 100);
+  EXPECT_GT(valid_pixels, 100);
+}
+
+// With alpha = 0.5 the domain of unprojection is the whole plane, and pixels far from the
+// centre map to rays near the negative axis, where n = alpha d2 + (1 - alpha) k cancelled:
+// 1e6 to 1e8 normalised units out the round trip missed by up to a relative 5e-2. Both directions
+// are well-conditioned there (the pixel radius goes as 1 / the angle to the axis, and so does its
+// derivative's inverse), so the round trip must keep the rounding of a few dozen operations.
+TEST(DoubleSphereAlphaHalf, FarPixelsRoundTrip) {
+  for (const double xi : {-1.0, -0.5, 0.0, 0.2, 0.9, 1.0}) {
+    DoubleSphere<double>::Params p;
+    p << 300, 300, 320, 240, xi, 0.5;
+    const DoubleSphere<double> cam(p);
+    double worst = 0;
+    for (double r = 1; r < 1e9; r *= 1.3) {
+      for (const double angle : {0.0, 0.7, 2.0, 3.5, 5.9}) {
+        const Eigen::Vector2d m(r * std::cos(angle), r * std::sin(angle));
+        const Eigen::Vector2d uv = Eigen::Vector2d(320, 240) + 300 * m;
+        Eigen::Vector3d ray;
+        Eigen::Vector2d back;
+        ASSERT_TRUE(cam.unproject(uv, ray)) << xi << " " << r;
+        if (!cam.project(ray, back)) continue;  // xi = 1: far pixels are the axis itself
+        worst = std::max(worst, (back - uv).norm() / (300 * r));
+      }
+    }
+    // 64 ulps: a few dozen roundings each way (measured: at most about 12).
+    EXPECT_LE(worst, 64 * std::numeric_limits<double>::epsilon()) << "xi " << xi;
+  }
+}
+
+// The batch kernel computes n the same way: flags and pixels as the scalar model's there.
+TEST(DoubleSphereAlphaHalf, BatchEqualsScalarFarOut) {
+  DoubleSphere<double>::Params p;
+  p << 300, 300, 320, 240, 0.2, 0.5;
+  const DoubleSphere<double> cam(p);
+  const int n = 64;
+  Points3<double> points(3, n);
+  for (int i = 0; i < n; ++i) {
+    const double angle = 1e-9 * std::pow(1.4, i);  // from the negative axis
+    points.col(i) << std::sin(angle) * std::cos(i), std::sin(angle) * std::sin(i), -std::cos(angle);
+  }
+  Points2<double> uv(2, n);
+  ValidMask valid(n);
+  project_points(cam, points, uv, valid);
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector2d expected;
+    ASSERT_EQ(valid(i), cam.project(points.col(i), expected)) << i;
+    if (!valid(i)) continue;
+    // The same operations in the same order (no trigonometry in DS): to the bit.
+    EXPECT_EQ(uv.col(i), expected) << i;
+  }
+}
+
+}  // namespace
+}  // namespace fishproj
