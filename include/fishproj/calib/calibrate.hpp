@@ -208,7 +208,8 @@ inline double median_sigma(const std::vector<std::vector<Eigen::Vector2d>>& resi
   std::vector<double> lengths;
   for (const auto& view : residuals)
     for (const auto& r : view) lengths.push_back(r.norm());
-  std::nth_element(lengths.begin(), lengths.begin() + lengths.size() / 2, lengths.end());
+  std::nth_element(lengths.begin(), lengths.begin() + std::ptrdiff_t(lengths.size() / 2),
+                   lengths.end());
   return lengths[lengths.size() / 2] / std::sqrt(2.0 * std::log(2.0));
 }
 

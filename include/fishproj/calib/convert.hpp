@@ -182,7 +182,7 @@ std::vector<Sample> sample_source(const Source& source, int width, int height,
       Eigen::Vector3d ray;
       Eigen::Vector2d back;
       if (!source.unproject(uv, ray)) continue;
-      const double angle = std::acos(std::clamp(ray.z(), -1.0, 1.0)) * 180 / EIGEN_PI;
+      const double angle = std::acos(std::clamp(ray.z(), -1.0, 1.0)) * 180 / double(EIGEN_PI);
       if (!source.project(ray, back) || (back - uv).norm() > 1e-6 || angle > o.max_angle_deg) {
         ++dropped;
         continue;

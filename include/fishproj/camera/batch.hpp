@@ -166,7 +166,7 @@ void batch_simd(const Model& model, const BatchIo<T>& io, Eigen::Index begin, Ei
   constexpr int KJ = KIn * KOut;
   const simd::Kernel<Model> kernel(model);
   const simd::Mask<T> params_ok = simd::Mask<T>::all(kernel.k.params_valid);
-  P in[KIn], out[KOut], jac[KJ];
+  P in[std::size_t(KIn)], out[std::size_t(KOut)], jac[std::size_t(KJ)];
   const auto block = [&](const T* from, Eigen::Index from_stride, T* to, Eigen::Index to_stride,
                          bool* valid, T* jac_to, int count) {
     simd::load_interleaved<KIn>(from, from_stride, in);
@@ -187,9 +187,9 @@ void batch_simd(const Model& model, const BatchIo<T>& io, Eigen::Index begin, Ei
   }
   if (i < end) {
     const int rest = int(end - i);
-    alignas(64) T pad_in[KIn * N] = {};
-    alignas(64) T pad_out[KOut * N];
-    alignas(64) T pad_jac[kJac ? KJ * N : 1];
+    alignas(64) T pad_in[std::size_t(KIn * N)] = {};
+    alignas(64) T pad_out[std::size_t(KOut * N)];
+    alignas(64) T pad_jac[std::size_t(kJac ? KJ * N : 1)];
     for (int r = 0; r < rest; ++r) {
       for (int c = 0; c < KIn; ++c) pad_in[r * KIn + c] = io.in[(i + r) * io.in_stride + c];
     }

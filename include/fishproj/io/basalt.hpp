@@ -179,7 +179,7 @@ inline CameraCalibration parse_basalt_camera(const JsonField& intr, const JsonFi
   out.label = "cam" + std::to_string(index);
   out.camera = AnyCamera<double>::from_name(model, k);
   if (const auto bad = find_bad_param(out.camera)) {
-    throw FileError(intr.file(), values.path() + "." + names[bad->first], bad->second);
+    throw FileError(intr.file(), values.path() + "." + names[std::size_t(bad->first)], bad->second);
   }
   const std::vector<JsonField> wh = res.elements(2);
   const long long width = wh[0].integer(), height = wh[1].integer();

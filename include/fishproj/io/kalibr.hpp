@@ -82,8 +82,8 @@ inline Eigen::Matrix4d kalibr_matrix4(const YamlField& f) {
   Eigen::Matrix4d m;
   const std::vector<YamlField> rows = f.elements(4);
   for (int r = 0; r < 4; ++r) {
-    const std::vector<double> row = rows[r].numbers(4);
-    for (int c = 0; c < 4; ++c) m(r, c) = row[c];
+    const std::vector<double> row = rows[std::size_t(r)].numbers(4);
+    for (int c = 0; c < 4; ++c) m(r, c) = row[std::size_t(c)];
   }
   return m;
 }
@@ -139,7 +139,7 @@ inline CameraCalibration parse_kalibr_camera(const YamlField& cam, const std::st
   if (const auto bad = find_bad_param(out.camera)) {
     const std::string where =
         bad->first < int(kalibr_index.size())
-            ? intr.path() + "[" + std::to_string(kalibr_index[bad->first]) + "]"
+            ? intr.path() + "[" + std::to_string(kalibr_index[std::size_t(bad->first)]) + "]"
             : cam.path() + ".distortion_coeffs[" + std::to_string(bad->first - 4) + "]";
     throw FileError(cam.file(), where, bad->second);
   }

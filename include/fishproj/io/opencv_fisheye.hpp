@@ -127,8 +127,9 @@ inline CameraCalibration parse_opencv_fisheye(const std::string& text, const std
   if (const auto bad = detail::find_bad_param(out.camera)) {
     static constexpr std::array<int, 8> kIndex = {0, 4, 2, 5, 0, 1, 2, 3};
     const int i = bad->first;
-    throw FileError(file, (i < 4 ? k_data : d_data.path()) + "[" + std::to_string(kIndex[i]) + "]",
-                    bad->second);
+    throw FileError(
+        file, (i < 4 ? k_data : d_data.path()) + "[" + std::to_string(kIndex[std::size_t(i)]) + "]",
+        bad->second);
   }
 
   const bool has_w = root.has("image_width"), has_h = root.has("image_height");

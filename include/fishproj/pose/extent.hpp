@@ -104,7 +104,7 @@ typename Camera::Scalar mbba(const Camera& input, const Box& box) {
   const std::array<Eigen::Vector2d, 4> corners = box.corners(), sides = box.side_midpoints();
   Eigen::Matrix<T, 3, 8> rays;
   for (int k = 0; k < 8; ++k) {
-    const Eigen::Vector2d& uv = k < 4 ? corners[k] : sides[k - 4];
+    const Eigen::Vector2d& uv = k < 4 ? corners[std::size_t(k)] : sides[std::size_t(k - 4)];
     Eigen::Matrix<T, 3, 1> ray;
     if (!input.unproject(uv.cast<T>(), ray)) {
       throw std::invalid_argument("fishproj::mbba: the camera cannot unproject a box point");

@@ -280,9 +280,9 @@ void MetricAccumulator::add(const JointErrors<T>& e) {
       auc_rel_[k] += rel <= auc_thresholds_[k];
       auc_abs_[k] += abs <= auc_thresholds_[k];
     }
-    ++count_j_[j];
-    sum_rel_j_[j] += rel;
-    sum_abs_j_[j] += abs;
+    ++count_j_[std::size_t(j)];
+    sum_rel_j_[std::size_t(j)] += rel;
+    sum_abs_j_[std::size_t(j)] += abs;
   }
 }
 

@@ -127,7 +127,7 @@ inline void mark_on_image(const float* __restrict x, const float* __restrict y,
                           std::uint8_t* __restrict valid, int n, float max_x, float max_y) {
   for (int u = 0; u < n; ++u) {
     const bool on_image = (x[u] >= -0.5f) & (x[u] <= max_x) & (y[u] >= -0.5f) & (y[u] <= max_y);
-    valid[u] = (valid[u] != 0) & on_image ? 255 : 0;
+    valid[u] = ((valid[u] != 0) & on_image) ? 255 : 0;
   }
 }
 

@@ -135,7 +135,7 @@ inline void sincos(const Pack<T>& x, Pack<T>& s, Pack<T>& c) {
   if (any(large)) {
     // Far outside every model's domain: std's full range reduction, lane by lane.
     constexpr int N = P::kSize;
-    alignas(64) T xs[N], ss[N], cs[N];
+    alignas(64) T xs[std::size_t(N)], ss[std::size_t(N)], cs[std::size_t(N)];
     x.store(xs);
     s.store(ss);
     c.store(cs);

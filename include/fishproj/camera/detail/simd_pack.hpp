@@ -222,7 +222,7 @@ inline P interleave3(const P& x, const P& y, const P& z, std::integer_sequence<i
 
 /// Loads K coordinates of kSize points from `from` (point i at from + i * stride).
 template <int K, class T>
-inline void load_interleaved(const T* from, Eigen::Index stride, Pack<T> (&out)[K]) {
+inline void load_interleaved(const T* from, Eigen::Index stride, Pack<T> (&out)[std::size_t(K)]) {
   constexpr int N = Pack<T>::kSize;
 #if defined(FISHPROJ_SIMD_SHUFFLE)
   if (stride == K) {
@@ -242,7 +242,7 @@ inline void load_interleaved(const T* from, Eigen::Index stride, Pack<T> (&out)[
     }
   }
 #endif
-  alignas(64) T soa[K][N];
+  alignas(64) T soa[std::size_t(K)][std::size_t(N)];
   for (int i = 0; i < N; ++i) {
     for (int c = 0; c < K; ++c) soa[c][i] = from[i * stride + c];
   }
@@ -251,7 +251,7 @@ inline void load_interleaved(const T* from, Eigen::Index stride, Pack<T> (&out)[
 
 /// Stores K coordinates of kSize points to `to` (point i at to + i * stride).
 template <int K, class T>
-inline void store_interleaved(const Pack<T> (&in)[K], T* to, Eigen::Index stride) {
+inline void store_interleaved(const Pack<T> (&in)[std::size_t(K)], T* to, Eigen::Index stride) {
   constexpr int N = Pack<T>::kSize;
 #if defined(FISHPROJ_SIMD_SHUFFLE)
   if (stride == K) {
@@ -269,7 +269,7 @@ inline void store_interleaved(const Pack<T> (&in)[K], T* to, Eigen::Index stride
     }
   }
 #endif
-  alignas(64) T soa[K][N];
+  alignas(64) T soa[std::size_t(K)][std::size_t(N)];
   for (int c = 0; c < K; ++c) in[c].store(soa[c]);
   for (int i = 0; i < N; ++i) {
     for (int c = 0; c < K; ++c) to[i * stride + c] = soa[c][i];

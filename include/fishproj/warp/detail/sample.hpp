@@ -133,7 +133,7 @@ template <int C, class E>
 void sample_span(const ImageView<const E>& src, const float* x, const float* y, int begin, int end,
                  const E* border, E* out) {
   for (int i = begin; i < end; ++i) {
-    SampleSum<E> sum[C];
+    SampleSum<E> sum[std::size_t(C)];
     bilinear<C>(src, x[i], y[i], border, sum);
     for (int c = 0; c < C; ++c) out[i * C + c] = finish_sample<E>(sum[c], 1);
   }
@@ -144,7 +144,7 @@ template <int C, class E>
 void accumulate_span(const ImageView<const E>& src, const float* x, const float* y, int n,
                      const E* border, SampleSum<E>* acc) {
   for (int i = 0; i < n; ++i) {
-    SampleSum<E> sum[C];
+    SampleSum<E> sum[std::size_t(C)];
     bilinear<C>(src, x[i], y[i], border, sum);
     for (int c = 0; c < C; ++c) acc[i * C + c] += sum[c];
   }

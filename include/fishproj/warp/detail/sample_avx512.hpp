@@ -85,11 +85,20 @@ FISHPROJ_AVX512 inline __m512i avx512_load(const std::array<V, N>& table) {
 
 /// The 8 bytes at row + offset for the lanes in `load` (zero elsewhere, not read), interleaved
 /// per channel by `shuffle`.
+/// (Without optimisation GCC's gather is a macro that passes the __mmask8 on as a char, which
+/// -Wsign-conversion would report in the consumer's code.)
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wsign-conversion"
+#endif
 FISHPROJ_AVX512 inline __m512i avx512_taps(const std::uint8_t* row, __m256i offset, __mmask8 load,
                                            __m512i shuffle) {
   return _mm512_shuffle_epi8(
       _mm512_mask_i32gather_epi64(_mm512_setzero_si512(), load, offset, row, 1), shuffle);
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 /// The vertical blend of the pixels in the low (odd = false) or high 64 bits of each 128-bit
 /// lane, rounded, in byte 2 of each 32-bit lane (upper byte zero); `w` holds 64 (32 - ay, ay)
