@@ -14,6 +14,7 @@ option(FISHPROJ_BUILD_EXAMPLES "Build the fishproj example programs" ${FISHPROJ_
 option(FISHPROJ_INSTALL "Generate the install target" ${FISHPROJ_MASTER_PROJECT})
 option(FISHPROJ_WERROR "Treat warnings as errors in fishproj's own tests, benchmarks and examples" OFF)
 option(FISHPROJ_SANITIZE "Build fishproj's own tests and examples with ASan + UBSan" OFF)
+option(FISHPROJ_BUILD_FUZZERS "Build the libFuzzer harnesses in fuzz/ (clang only)" OFF)
 
 include(GNUInstallDirs)
 
@@ -77,6 +78,9 @@ if(FISHPROJ_BUILD_BENCHMARKS)
 endif()
 if(FISHPROJ_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(FISHPROJ_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 if(FISHPROJ_INSTALL)

@@ -1,0 +1,94 @@
+#!/usr/bin/python3
+"""Writes the seed corpora of the fuzz harnesses: corpus/readers/ and corpus/models/.
+
+Run from anywhere with Debian's /usr/bin/python3; the files are committed, so this is needed
+only to change the seeds. Reader seeds are the test calibration files (tests/data/io), each
+prefixed with the byte that picks its reader and with the byte of the detecting reader, and
+inputs that once broke a reader. Model seeds are ordinary cameras of every model with points
+and pixels over their images, and inputs that once broke a model's contract.
+"""
+import pathlib
+import struct
+
+HERE = pathlib.Path(__file__).resolve().parent
+DATA = HERE.parent / "tests" / "data" / "io"
+
+# Reader bytes, as in fuzz_readers.cpp.
+BASALT, KALIBR, OPENCV, ANY = 0, 1, 2, 3
+# Model order, as in fuzz_models.cpp: float models are 0..5, double models 6..11.
+MODELS = ["pinhole", "equidistant", "ds", "cc", "ec", "kb4"]
+
+
+def write(folder, name, data):
+    path = HERE / "corpus" / folder / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(data)
+
+
+def readers():
+    for path in sorted(DATA.glob("**/*")):
+        if not path.is_file():
+            continue
+        text = path.read_bytes()
+        kind = BASALT if path.name.startswith("basalt") else (
+            OPENCV if path.name.startswith("opencv") else KALIBR)
+        stem = path.relative_to(DATA).as_posix().replace("/", "_")
+        write("readers", f"{stem}.{kind}", bytes([kind]) + text)
+        write("readers", f"{stem}.any", bytes([ANY]) + text)
+    # Once escaped as nlohmann::json::out_of_range instead of FileError.
+    write("readers", "json_number_overflow", bytes([BASALT]) + b"1e999")
+    write("readers", "json_fx_overflow", bytes([BASALT]) + (
+        b'{"value0":{"intrinsics":[{"camera_type":"ds","intrinsics":{"fx":1e999}}]}}'))
+    # Once overflowed rows * cols (signed, undefined behaviour).
+    opencv = (DATA / "opencv_fisheye.yaml").read_text()
+    huge = opencv.replace("rows: 3", "rows: 4294967296", 1).replace("cols: 3", "cols: 4294967296", 1)
+    write("readers", "opencv_rows_cols_overflow", bytes([OPENCV]) + huge.encode())
+
+
+def model_seed(name, double, params, records):
+    fmt = "d" if double else "f"
+    index = MODELS.index(name) + (len(MODELS) if double else 0)
+    data = bytes([index]) + struct.pack(f"<{len(params)}{fmt}", *params)
+    for r in records:
+        data += struct.pack(f"<3{fmt}", *r)
+    write("models", f"{name}_{'double' if double else 'float'}_{model_seed.count}", data)
+    model_seed.count += 1
+
+
+model_seed.count = 0
+
+# Points (x, y, z) that are also pixels (x, y): in front, off axis, behind, on the axis, and
+# pixels across a 640 x 480 image.
+RECORDS = [(0, 0, 1), (1, 2, 3), (-1, 0.5, 0.2), (0.3, -0.2, -1), (1e-3, 0, 1), (0, 0, -1),
+           (5, 5, 1), (320, 240, 1), (100, 400, 2), (640, 0, 0.5), (-50, 700, -3), (330, 250, 7)]
+
+CAMERAS = {
+    "pinhole": [[300, 300, 320, 240], [100, 120, 300, 260]],
+    "equidistant": [[180, 180, 320, 240]],
+    "ds": [[158.28, 158.27, 254.96, 256.88, -0.172, 0.593], [300, 300, 320, 240, 0.2, 0.5],
+           [300, 300, 320, 240, -0.5, 0.2], [250, 250, 320, 240, 0.9, 0.9]],
+    "cc": [[200, 200, 320, 240]],
+    "ec": [[100, 100, 320, 240]],
+    "kb4": [[380, 380, 640, 400, 0.01, -0.002, 0.0004, -0.00005],
+            [300, 300, 320, 240, -0.3, 0.1, -0.02, 0.001]],
+}
+
+
+def models():
+    for name, cams in CAMERAS.items():
+        for params in cams:
+            for double in (False, True):
+                model_seed(name, double, params, RECORDS)
+    # Once returned true with infinite outputs: extreme parameters that passed params_valid().
+    model_seed("cc", True, [200, 5.43e-312, 1.86e-307, 0], [(0, 0, 1)])
+    model_seed("pinhole", True, [300, 4.46e304, 320, 240], [(1, 2, 3), (320, 240, 1)])
+    model_seed("kb4", True, [300, 300, 320, 240, 1e246, 0, 0, 0], [(1, 2, 3), (320, 240, 1)])
+    # DS, alpha = 0.5: pixels about 1e6 normalised units from the centre once missed their
+    # round trip by 0.04 px.
+    model_seed("ds", True, [300, 300, 320, 240, 0.2, 0.5],
+               [(320 + 3e8, 240, 1), (320 - 2e8, 240 + 2e8, 1), (320, 240 + 3e8, 1)])
+
+
+if __name__ == "__main__":
+    readers()
+    models()

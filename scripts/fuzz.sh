@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer harnesses (clang, ASan + UBSan) in build-fuzz/ and runs each for a
+# bounded time from its committed seed corpus (fuzz/corpus/<harness>/). Fails on any crash,
+# sanitizer report or contract violation; the input that broke it is left in
+# build-fuzz/artifacts/ (rerun it with: build-fuzz/fuzz/<harness> <file>).
+#   bash scripts/fuzz.sh                 # CI: 40 s per harness (about 2-3 min with the build)
+#   bash scripts/fuzz.sh --seconds 600   # longer runs, on demand
+#   bash scripts/fuzz.sh --seconds 600 fuzz_models   # one harness
+# Inputs that reach new code are kept in build-fuzz/corpus/<harness>/ (not committed) and
+# seed the next run there.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=40
+harnesses=()
+while (($#)); do
+  case "$1" in
+    --seconds) seconds="$2"; shift 2 ;;
+    -h|--help) sed -n '2,11p' "$0"; exit 0 ;;
+    *) harnesses+=("$1"); shift ;;
+  esac
+done
+((${#harnesses[@]})) || harnesses=(fuzz_readers fuzz_models)
+bash scripts/setup.sh
+build=build-fuzz
+cmake -S . -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE= -DFISHPROJ_WERROR=ON \
+  -DFISHPROJ_BUILD_FUZZERS=ON -DFISHPROJ_BUILD_TESTS=OFF -DFISHPROJ_BUILD_BENCHMARKS=OFF \
+  -DFISHPROJ_BUILD_EXAMPLES=OFF -DFISHPROJ_INSTALL=OFF >/dev/null
+cmake --build "$build" -j "$(nproc)" --target "${harnesses[@]}"
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+mkdir -p "$build/artifacts"
+for h in "${harnesses[@]}"; do
+  name=${h#fuzz_}
+  mkdir -p "$build/corpus/$name"
+  echo "== $h: $seconds s"
+  # New inputs go to the first corpus folder (the scratch one); the seeds are only read.
+  # -timeout: an input that takes seconds is a hang (the slowest seeds take milliseconds).
+  log="$build/$h.log"
+  if ! "$build/fuzz/$h" "$build/corpus/$name" "fuzz/corpus/$name" -max_total_time="$seconds" \
+      -timeout=10 -rss_limit_mb=2048 -max_len=8192 -print_final_stats=1 \
+      -artifact_prefix="$build/artifacts/$h-" >"$log" 2>&1; then
+    tail -n 80 "$log" >&2
+    echo "$h failed; the input is in $build/artifacts/, the whole log in $log" >&2
+    exit 1
+  fi
+  grep -E '^(Done|stat::number_of_executed_units|stat::new_units_added)' "$log" || true
+done
+echo "fuzzing finished: ${harnesses[*]}, $seconds s each, clean"
