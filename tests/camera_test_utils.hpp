@@ -126,8 +126,15 @@ struct Spec<DoubleSphere<double>> {
             make_params<Params>({300, 300, 500, 400, 0.8, 0.7}),
             make_params<Params>({300, 300, 500, 400, -0.5, 0.2})};
   }
+  /// The rim of the projection domain as the DS paper (Usenko et al. 2018) and DESIGN.md state
+  /// it, written out here rather than taken from the model's projection_bound():
+  /// z > -w2 |p| with w1 = alpha / (1 - alpha) for alpha <= 0.5, else (1 - alpha) / alpha, and
+  /// w2 = (w1 + xi) / sqrt(2 w1 xi + xi^2 + 1). (tests/test_camera_references.cpp compares it
+  /// with the rim of the two-sphere construction.)
   static double max_angle(const Params& k) {
-    return std::acos(-DoubleSphere<double>(k).projection_bound());
+    const double xi = k[4], alpha = k[5];
+    const double w1 = alpha <= 0.5 ? alpha / (1 - alpha) : (1 - alpha) / alpha;
+    return std::acos(-(w1 + xi) / std::sqrt(2 * w1 * xi + xi * xi + 1));
   }
   /// The disk r^2 <= 1 / (2 alpha - 1), or a large square where the domain is the plane.
   static Eigen::Vector2d sample_m(Rng& rng, const Params& k) {

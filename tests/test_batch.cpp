@@ -172,6 +172,28 @@ TYPED_TEST(SimdMath, PackSqrtIsCorrectlyRoundedEigenPacketSqrtIsNot) {
             << EIGEN_FAST_MATH << ") " << eigen << "\n";
 }
 
+/// The batch kernels run on Eigen's packets of the build: with -march=native on an AVX2 or
+/// AVX-512 CPU those are 256- or 512-bit wide, and every batch test of this file then tests the
+/// AVX2 / AVX-512 kernels that users of such builds get. A build for baseline x86-64 runs SSE2
+/// packets only, and says so here as a skip.
+TEST(SimdPacks, BatchKernelsRunTheWidePacketsOfTheBuild) {
+  constexpr int floats = fishproj::detail::simd::Pack<float>::kSize;
+  constexpr int doubles = fishproj::detail::simd::Pack<double>::kSize;
+#if defined(__AVX512F__)
+  EXPECT_EQ(floats, 16);
+  EXPECT_EQ(doubles, 8);
+#elif defined(__AVX2__)
+  EXPECT_EQ(floats, 8);
+  EXPECT_EQ(doubles, 4);
+#else
+  GTEST_SKIP() << "built without AVX2 (packets of " << floats << " floats, " << doubles
+               << " doubles): the AVX2 / AVX-512 batch kernels are tested in a -march=native "
+                  "build on such a CPU";
+#endif
+  EXPECT_TRUE(fishproj::detail::simd::kVectorized<float>);
+  EXPECT_TRUE(fishproj::detail::simd::kVectorized<double>);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Batch against scalar, every model, float and double.
 
@@ -451,6 +473,19 @@ TYPED_TEST(Batch, AnyCameraDispatchesToTheModel) {
   fishproj::project_points(cam, points, uv, valid);
   fishproj::project_points(any, points, uv_any, valid_any);
   EXPECT_TRUE((valid == valid_any).all());
+  // The same kernel runs behind the variant, so the pixels are equal to the bit (where the
+  // model's output overflows to a non-finite value, both are non-finite).
+  Index compared = 0;
+  for (Index i = 0; i < n; ++i) {
+    if (!valid[i]) continue;
+    if (!uv.col(i).allFinite()) {
+      EXPECT_FALSE(uv_any.col(i).allFinite()) << points.col(i).transpose();
+      continue;
+    }
+    EXPECT_EQ(uv.col(i), uv_any.col(i)) << points.col(i).transpose();
+    ++compared;
+  }
+  EXPECT_GT(compared, n / 3);
   fishproj::Points3<T> rays(3, n), rays_any(3, n);
   fishproj::unproject_points(cam, uv, rays, valid);
   fishproj::unproject_points(any, uv, rays_any, valid_any);

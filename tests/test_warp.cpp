@@ -265,7 +265,10 @@ TEST(FusedWarp, RowsOfCubicsEqualMappedRows) {
   EXPECT_GT(cubic_rows, 0);
   EXPECT_GT(ray_rows, 0);
   EXPECT_GT(mapped_rows, 0);
-  if (!avx512) GTEST_LOG_(INFO) << "no AVX-512 on this CPU: the rows of cubics are not sampled";
+  if (!avx512) {
+    GTEST_SKIP() << "no AVX-512 (F, BW, VBMI) on this CPU: the rows of cubics and of rays are "
+                    "mapped into row buffers, not sampled as such";
+  }
 }
 
 /// A pinhole crop of a DS input that zooms out by kPinholeRaysMinScale or more is mapped per
@@ -342,6 +345,9 @@ void expect_simd_paths_equal_portable(const ImageView<const std::uint8_t>& src,
   fishproj::detail::sample_row(src, x.data(), y.data(), n, border, portable.data(),
                                SamplerPath::kPortable);
   const SamplerPath best = fishproj::detail::sampler_path<std::uint8_t>(channels, true);
+  if (best == SamplerPath::kPortable) {
+    GTEST_SKIP() << "this CPU has no AVX2: there is no SIMD sampler path to compare";
+  }
   std::vector<SamplerPath> paths;  // what this CPU runs (an AVX-512 CPU also runs AVX2)
   if (best == SamplerPath::kAvx2 || best == SamplerPath::kAvx512)
     paths.push_back(SamplerPath::kAvx2);
