@@ -55,6 +55,11 @@ endif()
 # Flags for fishproj's own programs only (never on the exported targets).
 add_library(fishproj_dev_flags INTERFACE)
 target_compile_options(fishproj_dev_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  # GoogleTest's TYPED_TEST_SUITE(Name, Types) leaves its variadic argument empty, which
+  # clang's -Wpedantic reports in every typed test.
+  target_compile_options(fishproj_dev_flags INTERFACE -Wno-gnu-zero-variadic-macro-arguments)
+endif()
 if(FISHPROJ_WERROR)
   target_compile_options(fishproj_dev_flags INTERFACE -Werror)
 endif()

@@ -39,6 +39,20 @@ add_test(NAME consumer.add_subdirectory
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 600)
 
+# Every public header alone in a translation unit, compiled (syntax only) by g++ and clang++,
+# C++17 and C++20, with and without -march=native, with -Wall -Wextra -Wpedantic -Wshadow
+# -Wconversion -Wsign-conversion -Werror. Off by default (a few minutes of both cores); CI turns
+# it on in one build (scripts/test.sh --clang).
+option(FISHPROJ_HEADER_CHECK "Test every public header alone under a strict consumer's warnings"
+       OFF)
+if(FISHPROJ_HEADER_CHECK)
+  get_target_property(_eigen_dirs Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  add_test(NAME consumer.header_warnings
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/consumer/header_warnings.sh ${PROJECT_SOURCE_DIR}
+            ${_eigen_dirs} ${OpenCV_INCLUDE_DIRS})
+  set_tests_properties(consumer.header_warnings PROPERTIES TIMEOUT 1200)
+endif()
+
 # The model converter's tests (tools/, Python): the converted BlazePose models against the
 # numpy reference and OpenCV DNN, and the converter on small generated models. They need the
 # models of scripts/setup_models.sh (and fail naming it where they are missing). Not in the
