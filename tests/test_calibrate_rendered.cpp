@@ -81,7 +81,10 @@ TEST(CalibrateRendered, DoubleSphereFromDetectedCorners) {
     o.seed = std::uint32_t(100 + i);
     const cv::Mat image =
         examples::render_board(camera, lens.width, lens.height, kBoard, poses[i], o);
-    const auto corners = examples::detect_corners(image, kBoard);
+    // SB refined by a 5x5 cornerSubPix, the option these bounds were measured with: on sharp
+    // 512x512 images it is the most accurate (the README's corner table; fishproj_calibrate's
+    // default, best over all sizes and blur levels, is tested in test_corners.cpp).
+    const auto corners = examples::detect_corners(image, kBoard, {"sb", 2, false});
     if (corners.empty()) continue;  // the detector gives up on some edge views
     ASSERT_EQ(corners.size(), kBoard.points().size());
     detection_error += mean_detection_error(

@@ -26,6 +26,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace fishproj::examples {
@@ -112,21 +113,136 @@ template <class Camera>
 cv::Mat render_board(const Camera& camera, int width, int height, const Board& board,
                      const Eigen::Isometry3d& T_cam_board, const RenderOptions& options);
 
-/// The board's inner corners in an 8-bit grey image, row by row (the order of Board::points()
-/// up to the 180 degree turn that the board's symmetry allows), or empty when it is not found:
-/// cv::findChessboardCornersSB, then cv::cornerSubPix in a (2 half_window + 1)^2 window. A
-/// small window measured best on fisheye images: a chessboard corner there is not a symmetric
-/// saddle over a larger one (the squares shrink towards the edge), which biases it inwards.
-inline std::vector<Eigen::Vector2d> detect_corners(const cv::Mat& gray, const Board& board,
-                                                   int half_window = 2) {
-  std::vector<cv::Point2f> found;
-  if (!cv::findChessboardCornersSB(gray, cv::Size(board.cols, board.rows), found, 0)) return {};
-  if (half_window > 0)
+/// How the chessboard's inner corners are found in an image. The default is the most accurate
+/// of the options measured by fishproj_corners (the README's corner table): SB with
+/// cv::CALIB_CB_ACCURACY, refined by cv::cornerSubPix in a window sized per corner. A fixed
+/// window moves corners of a strongly curved board away from where they are: a small one
+/// under blur, a large one where the squares are small and their edges curved.
+struct CornerOptions {
+  /// "sb-accuracy": cv::findChessboardCornersSB with CALIB_CB_ACCURACY; "sb": SB without flags;
+  /// "sb-exhaustive": SB with CALIB_CB_EXHAUSTIVE | CALIB_CB_ACCURACY; "classic":
+  /// cv::findChessboardCorners (adaptive threshold, normalised image).
+  std::string detector = "sb-accuracy";
+  /// cv::cornerSubPix in a (2 h + 1)^2 window after detection; 0: none; kAutoWindow: per
+  /// corner, see refine_corners.
+  static constexpr int kAutoWindow = -1;
+  int subpix_half_window = kAutoWindow;
+  /// When the detector misses the board, the other detectors are tried (SB variants first,
+  /// with the same refinement): they find boards in different images.
+  bool fallback = true;
+};
+
+/// The names CornerOptions::detector takes.
+inline std::vector<std::string> corner_detectors() {
+  return {"sb-accuracy", "sb", "sb-exhaustive", "classic"};
+}
+
+/// What find_corners found: the corners, or why there are none.
+struct CornerDetection {
+  std::vector<Eigen::Vector2d> corners;  ///< row by row; empty when the board was not found
+  std::string detector;                  ///< the detector that found them
+  std::string failure;                   ///< when empty: why, in words
+};
+
+namespace detail {
+
+inline cv::TermCriteria subpix_criteria() {
+  return cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4);
+}
+
+}  // namespace detail
+
+/// cv::cornerSubPix on the detected corners `found` (row by row, board.cols per row) with half
+/// window `half_window` (> 0), or for CornerOptions::kAutoWindow a window per corner: the
+/// largest half window up to 5 px within a quarter of the distance to the corner's nearest
+/// grid neighbour, so that the window holds one saddle of straight-enough edges; where that is
+/// under 3 px, or the refinement moves the corner by more than a third of that window, the
+/// detected corner is kept.
+inline void refine_corners(const cv::Mat& gray, const Board& board, int half_window,
+                           std::vector<cv::Point2f>& found) {
+  if (half_window > 0) {
     cv::cornerSubPix(gray, found, cv::Size(half_window, half_window), cv::Size(-1, -1),
-                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
-  std::vector<Eigen::Vector2d> corners;
-  for (const auto& p : found) corners.emplace_back(p.x, p.y);
-  return corners;
+                     detail::subpix_criteria());
+    return;
+  }
+  const std::vector<cv::Point2f> detected = found;
+  for (int r = 0; r < board.rows; ++r)
+    for (int c = 0; c < board.cols; ++c) {
+      const std::size_t i = std::size_t(r * board.cols + c);
+      double nearest = 1e30;
+      auto neighbour = [&](int rr, int cc) {
+        if (rr < 0 || cc < 0 || rr >= board.rows || cc >= board.cols) return;
+        const cv::Point2f d = detected[std::size_t(rr * board.cols + cc)] - detected[i];
+        nearest = std::min(nearest, std::hypot(double(d.x), double(d.y)));
+      };
+      neighbour(r - 1, c), neighbour(r + 1, c), neighbour(r, c - 1), neighbour(r, c + 1);
+      const int h = std::min(5, int(0.25 * nearest));
+      if (h < 3) continue;
+      std::vector<cv::Point2f> one{detected[i]};
+      cv::cornerSubPix(gray, one, cv::Size(h, h), cv::Size(-1, -1), detail::subpix_criteria());
+      const cv::Point2f moved = one[0] - detected[i];
+      if (std::hypot(double(moved.x), double(moved.y)) <= h / 3.0) found[i] = one[0];
+    }
+}
+
+namespace detail {
+
+inline bool run_corner_detector(const cv::Mat& gray, const Board& board,
+                                const std::string& detector, std::vector<cv::Point2f>& found) {
+  const cv::Size pattern(board.cols, board.rows);
+  if (detector == "classic")
+    return cv::findChessboardCorners(gray, pattern, found,
+                                     cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+  const int flags = detector == "sb"              ? 0
+                    : detector == "sb-accuracy"   ? cv::CALIB_CB_ACCURACY
+                    : detector == "sb-exhaustive" ? cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY
+                                                  : -1;
+  if (flags < 0) throw std::invalid_argument("unknown corner detector '" + detector + "'");
+  return cv::findChessboardCornersSB(gray, pattern, found, flags);
+}
+
+}  // namespace detail
+
+/// The board's inner corners in an 8-bit grey image, row by row (the order of Board::points()
+/// up to the 180 degree turn that the board's symmetry allows), with the detector that found
+/// them, or the reason none was found. \throws std::invalid_argument for an unknown detector,
+/// a negative window or an image that is not 8-bit grey.
+inline CornerDetection find_corners(const cv::Mat& gray, const Board& board,
+                                    const CornerOptions& options = {}) {
+  if (gray.empty() || gray.type() != CV_8UC1)
+    throw std::invalid_argument("find_corners: the image must be 8-bit grey");
+  if (options.subpix_half_window < 0 && options.subpix_half_window != CornerOptions::kAutoWindow)
+    throw std::invalid_argument("find_corners: negative cornerSubPix window");
+  std::vector<std::string> order{options.detector};
+  if (options.fallback)
+    for (const auto& d : {"sb-accuracy", "sb-exhaustive", "sb", "classic"})
+      if (d != options.detector) order.emplace_back(d);
+  CornerDetection result;
+  std::vector<cv::Point2f> found;
+  for (const auto& detector : order) {
+    if (!detail::run_corner_detector(gray, board, detector, found)) continue;
+    if (options.subpix_half_window != 0)
+      refine_corners(gray, board, options.subpix_half_window, found);
+    for (const auto& p : found) result.corners.emplace_back(p.x, p.y);
+    result.detector = detector;
+    return result;
+  }
+  std::string tried;
+  for (const auto& d : order) tried += (tried.empty() ? "" : ", ") + d;
+  double lo = 0, hi = 0;
+  cv::minMaxLoc(gray, &lo, &hi);
+  result.failure = "no complete " + std::to_string(board.rows) + "x" + std::to_string(board.cols) +
+                   " board found (tried " + tried + ")";
+  if (hi - lo < 60)
+    result.failure +=
+        "; grey levels span only " + std::to_string(int(hi - lo)) + " of 255: too little contrast";
+  return result;
+}
+
+/// find_corners' corners alone: empty when the board was not found.
+inline std::vector<Eigen::Vector2d> detect_corners(const cv::Mat& gray, const Board& board,
+                                                   const CornerOptions& options = {}) {
+  return find_corners(gray, board, options).corners;
 }
 
 // ---------------------------------------------------------------------------------------------
