@@ -63,3 +63,10 @@ if(NOT FISHPROJ_SANITIZE)
   set_tests_properties(python.converter PROPERTIES TIMEOUT 600
     ENVIRONMENT "FISHPROJ_MODELS_DIR=${PROJECT_SOURCE_DIR}/models;PYTHONDONTWRITEBYTECODE=1")
 endif()
+endif()
+
+# The person detectors of examples/common/detector.hpp: OpenCV's HOG is in objdetect.
+if(TARGET test_detect)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc objdetect dnn)
+  target_link_libraries(test_detect PRIVATE ${OpenCV_LIBS})
+endif()

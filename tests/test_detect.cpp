@@ -1,0 +1,222 @@
+// Person detection on a fisheye image through views: opencv-doc's basketball1.png (a pinhole
+// photo) rotated into the mv_2p4mp_195 lens so that the full-view person stands 66 deg off
+// the axis, near the rim; OpenCV's HOG people detector on the raw image, the panorama and the
+// pinhole views; boxes carried back and merged.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
+
+#include "detector.hpp"
+#include "lenses.hpp"
+
+namespace {
+
+using fishproj::Box;
+using fishproj::examples::Detection;
+using fishproj::examples::DetectOptions;
+using fishproj::examples::DetectViews;
+
+const char* kPhoto = "/usr/share/doc/opencv-doc/examples/data/basketball1.png";
+
+const fishproj::examples::Lens& lens() { return fishproj::examples::lens("mv_2p4mp_195"); }
+Eigen::Vector2i image_size() { return {lens().width, lens().height}; }
+
+/// The photo (640 x 480) as a pinhole camera of 60 deg horizontal field of view (its true one
+/// is not known; 60 deg makes the full-view person 40 deg tall, 2.4 m away for 1.75 m).
+fishproj::Pinhole<double> photo_camera() {
+  const double f = 320 / std::tan(30 * M_PI / 180);
+  return fishproj::Pinhole<double>(Eigen::Vector4d(f, f, 319.5, 239.5));
+}
+
+/// The photo's axis turned 45 deg to the left of the fisheye's, without roll.
+Eigen::Matrix3d R_fish_photo() {
+  const double a = -45 * M_PI / 180;
+  return fishproj::look_at(Eigen::Vector3d(std::sin(a), 0, std::cos(a))).transpose();
+}
+
+struct Scene {
+  cv::Mat fisheye;         // RGB
+  std::vector<Box> truth;  // fisheye pixels
+};
+
+/// The fisheye image: every fisheye pixel samples the photo along its ray (the library's warp,
+/// the whole lens as the "crop" of the photo); the people's boxes, read off the photo by eye
+/// (full view on the left, head to shoes; close-up on the right, cut by the photo's border),
+/// carried into the fisheye as the photo were a view of it.
+const Scene& scene() {
+  static const Scene s = [] {
+    Scene out;
+    const cv::Mat bgr = cv::imread(kPhoto, cv::IMREAD_COLOR);
+    if (bgr.empty()) {
+      throw std::runtime_error(std::string("missing ") + kPhoto +
+                               " (opencv-doc; bash scripts/setup.sh)");
+    }
+    cv::Mat rgb;
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    fishproj::CropCamera<double> fish;
+    fish.camera = lens().camera();
+    fish.R_crop_cam = R_fish_photo();
+    fish.width = lens().width;
+    fish.height = lens().height;
+    fishproj::WarpOptions warp;
+    warp.anti_alias = fishproj::AntiAlias::kSupersample;
+    const auto img = fishproj::warp_crop(fishproj::interop::view<const std::uint8_t>(rgb), fish,
+                                         photo_camera(), warp);
+    out.fisheye = fishproj::interop::to_mat(img.view()).clone();
+    fishproj::CropCamera<double> photo;
+    photo.camera = photo_camera();
+    photo.R_crop_cam = R_fish_photo().transpose();
+    photo.width = 640;
+    photo.height = 480;
+    for (const Box& b : {Box{28, 74, 144, 405.5}, Box{430, 18, 209.5, 461.5}}) {
+      out.truth.push_back(
+          *fishproj::view_box_to_input(photo, lens().camera(), image_size(), b, 64));
+    }
+    return out;
+  }();
+  return s;
+}
+
+/// Which true boxes a detection matches with IoU > 0.5.
+std::vector<bool> found(const std::vector<Detection>& detections) {
+  std::vector<bool> hit(scene().truth.size(), false);
+  for (std::size_t i = 0; i < hit.size(); ++i) {
+    for (const Detection& d : detections) {
+      if (fishproj::box_iou(d.box, scene().truth[i]) > 0.5) hit[i] = true;
+    }
+  }
+  return hit;
+}
+
+std::vector<Detection> detect(DetectViews views) {
+  const fishproj::examples::HogDetector hog;
+  DetectOptions o;
+  o.views = views;
+  // 300 px per radian (0.42 of the lens's 717 on its axis): the full-view person, 40 deg tall,
+  // is 210 px tall in every view, well above HOG's 128 px window, at a fifth of the pixels.
+  o.view.pixels_per_radian = 300;
+  return fishproj::examples::detect_fisheye(hog, scene().fisheye, lens().camera(), o);
+}
+
+double off_axis_deg(const Eigen::Vector2d& uv) {
+  Eigen::Vector3d ray;
+  EXPECT_TRUE(lens().camera().unproject(uv, ray));
+  return std::acos(ray.z()) * 180 / M_PI;
+}
+
+/// The scene: the full-view person's box centre is near the rim (more than 60 deg off the
+/// axis, where it leans and bends in the fisheye), the close-up's nearer the centre.
+TEST(Detect, SceneHasAPersonNearTheRim) {
+  ASSERT_EQ(scene().truth.size(), 2u);
+  EXPECT_GT(off_axis_deg(scene().truth[0].center()), 60.0);
+  EXPECT_LT(off_axis_deg(scene().truth[1].center()), 40.0);
+}
+
+/// HOG through the panorama and through the pinhole views finds the person near the rim (IoU
+/// > 0.5 with the true box after mapping back). The raw fisheye image is run beside them and
+/// its result printed, not asserted: it is a measurement (README, "Person detection"). The
+/// close-up is cut off at the chest by the photo's border, which HOG's whole-body pedestrian
+/// model does not fire on in any view, so it is printed too.
+TEST(Detect, HogFindsThePersonNearTheRimThroughViews) {
+  for (const DetectViews v : {DetectViews::kRaw, DetectViews::kPanorama, DetectViews::kPinhole}) {
+    const auto d = detect(v);
+    const auto hit = found(d);
+    std::printf("hog/%s: %zu detections; full view (rim) %s, close-up %s\n",
+                std::string(fishproj::examples::to_string(v)).c_str(), d.size(),
+                hit[0] ? "found" : "missed", hit[1] ? "found" : "missed");
+    for (const Detection& x : d) {
+      std::printf("  box %.1f %.1f %.1f %.1f score %.2f, IoU %.2f / %.2f\n", x.box.x, x.box.y,
+                  x.box.width, x.box.height, x.score, fishproj::box_iou(x.box, scene().truth[0]),
+                  fishproj::box_iou(x.box, scene().truth[1]));
+      EXPECT_GE(x.box.x, -0.5);
+      EXPECT_GE(x.box.y, -0.5);
+      EXPECT_LE(x.box.x + x.box.width, 1919.5 + 1e-9);
+      EXPECT_LE(x.box.y + x.box.height, 1199.5 + 1e-9);
+    }
+    if (v != DetectViews::kRaw) {
+      EXPECT_TRUE(hit[0]) << fishproj::examples::to_string(v);
+    }
+  }
+}
+
+/// A detector that reports one box at fixed view pixels with keypoints at its corners.
+class FixedDetector : public fishproj::examples::Detector {
+ public:
+  explicit FixedDetector(Box b) : box_(b) {}
+  std::vector<Detection> detect(const cv::Mat&) const override {
+    const auto c = box_.corners();
+    return {Detection{box_, 1.0, {c[0], c[2]}}};
+  }
+  std::string name() const override { return "fixed"; }
+
+ private:
+  Box box_;
+};
+
+/// detect_fisheye() carries a view box and its keypoints back exactly as view_box_to_input()
+/// and view_point_to_input() do, per view, then merges; on the raw image, resized to the
+/// views' resolution, the box of the whole resized image comes back as the whole image
+/// (1e-9 px: the scale factors' double rounding).
+TEST(Detect, BoxesAndKeypointsComeBackThroughTheModels) {
+  const Box b{200, 150, 60, 140};
+  DetectOptions o;
+  o.view.pixels_per_radian = 300;
+  o.views = DetectViews::kPinhole;
+  const auto d =
+      fishproj::examples::detect_fisheye(FixedDetector(b), scene().fisheye, lens().camera(), o);
+  fishproj::ViewOptions vo = o.view;
+  vo.set = fishproj::ViewSet::kPinhole;
+  const auto views = fishproj::make_views(lens().camera(), image_size(), vo);
+  ASSERT_EQ(d.size(), views.size());  // the same view box in each view: far apart, all kept
+  for (const auto& v : views) {
+    const Box e = *fishproj::view_box_to_input(v, lens().camera(), image_size(), b);
+    const auto k = *fishproj::view_point_to_input(v, lens().camera(), b.corners()[2]);
+    int matches = 0;
+    for (const Detection& x : d) {
+      if (std::abs(x.box.x - e.x) < 1e-9 && std::abs(x.box.width - e.width) < 1e-9 &&
+          (x.keypoints.at(1) - k).norm() < 1e-9) {
+        ++matches;
+      }
+    }
+    EXPECT_EQ(matches, 1);
+  }
+  o.views = DetectViews::kRaw;
+  const double s = 300 / fishproj::lens_pixels_per_radian(lens().camera());
+  const Box whole{-0.5, -0.5, std::round(1920 * s), std::round(1200 * s)};
+  const auto raw =
+      fishproj::examples::detect_fisheye(FixedDetector(whole), scene().fisheye, lens().camera(), o);
+  ASSERT_EQ(raw.size(), 1u);
+  EXPECT_NEAR(raw[0].box.x, -0.5, 1e-9);
+  EXPECT_NEAR(raw[0].box.width, 1920, 1e-9);
+  EXPECT_NEAR(raw[0].box.height, 1200, 1e-9);
+  EXPECT_NEAR(raw[0].keypoints[1].x(), 1919.5, 1e-9);
+}
+
+/// Merging keeps the higher-scored of two boxes overlapping by more than the IoU limit and
+/// both of two that overlap less.
+TEST(Detect, MergeKeepsTheBestOfDuplicates) {
+  const std::vector<Detection> d{{Box{0, 0, 100, 200}, 0.5, {}},
+                                 {Box{5, 5, 100, 200}, 0.9, {}},
+                                 {Box{80, 0, 100, 200}, 0.7, {}}};
+  const auto m = fishproj::examples::merge_detections(d, 0.5);
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(m[0].score, 0.9);
+  EXPECT_EQ(m[1].score, 0.7);  // IoU with the first: 20 x 195 / (2 x 20000 - 3900) = 0.11
+}
+
+TEST(Detect, BadInput) {
+  const fishproj::examples::HogDetector hog;
+  EXPECT_THROW(fishproj::examples::detect_fisheye(hog, cv::Mat(), lens().camera()),
+               std::invalid_argument);
+  EXPECT_THROW(fishproj::examples::detect_fisheye(hog, cv::Mat(100, 100, CV_8UC1), lens().camera()),
+               std::invalid_argument);
+  EXPECT_THROW(fishproj::examples::parse_detect_views("cubemap"), std::invalid_argument);
+  // An image smaller than HOG's window has nobody in it.
+  EXPECT_TRUE(hog.detect(cv::Mat(64, 32, CV_8UC3, cv::Scalar(0, 0, 0))).empty());
+}
+
+}  // namespace
