@@ -1,10 +1,14 @@
 // fishproj_calibrate: calibrates a camera from chessboard images. Finds the corners with
-// OpenCV (cv::findChessboardCornersSB, refined with cv::cornerSubPix), fits the model with
+// OpenCV (by default cv::findChessboardCornersSB with CALIB_CB_ACCURACY, refined by
+// cv::cornerSubPix in a window sized per corner: the most accurate option fishproj_corners
+// measured; --corners and --subpix pick others),
+// says for every image without a board why, fits the model with
 // fishproj::calibrate, prints per-view and total RMS, writes basalt JSON (and Kalibr YAML) and
 // draws a report picture: corner coverage over the image and magnified residual vectors.
 //   fishproj_calibrate --images DIR --rows R --cols C --square METRES --model ds
 //                      --out calib.json [--kalibr calib.yaml] [--report report.png]
 //                      [--fix cx,cy] [--loss huber|cauchy|none] [--loss-scale PX]
+//                      [--corners sb-accuracy|sb|sb-exhaustive|classic] [--subpix HALF_WINDOW]
 //   fishproj_calibrate [--demo-lens NAME] [--demo-views N] ...   (no --images: a demo that
 //                      renders board images through an embedded lens into a temporary folder)
 // R x C are the inner corners (OpenCV's pattern size is (C, R)).
@@ -61,7 +65,9 @@ class ProgressLine {
 
 struct Settings {
   std::string images, model = "ds", out, kalibr, report, fix, loss = "huber";
-  int rows = 6, cols = 9, subpix = 2, demo_views = 12;
+  std::string corners = fishproj::examples::CornerOptions{}.detector;
+  int rows = 6, cols = 9, subpix = fishproj::examples::CornerOptions{}.subpix_half_window;
+  int demo_views = 12;
   double square = 0.04, loss_scale = 1.0;
   std::string demo_lens = "tumvi_512_cam0";
   bool keep_demo = false;
@@ -126,8 +132,11 @@ struct Detections {
 Detections detect(const std::vector<fs::path>& files, const Settings& s) {
   const fishproj::examples::Board board{s.rows, s.cols, s.square};
   Detections d;
+  fishproj::examples::CornerOptions corner_options;
+  corner_options.detector = s.corners;
+  corner_options.subpix_half_window = s.subpix;
   ProgressLine progress;
-  int missed = 0;
+  std::vector<std::string> skipped, others;
   for (std::size_t i = 0; i < files.size(); ++i) {
     const std::string name = files[i].filename().string();
     progress.bar("finding corners", int(i), int(files.size()), name);
@@ -141,19 +150,26 @@ Detections detect(const std::vector<fs::path>& files, const Settings& s) {
                                std::to_string(image.rows) + ", the others are " +
                                std::to_string(d.width) + "x" + std::to_string(d.height));
     }
-    auto corners = fishproj::examples::detect_corners(image, board, s.subpix);
-    if (corners.empty()) {
-      ++missed;
+    auto found = fishproj::examples::find_corners(image, board, corner_options);
+    if (found.corners.empty()) {
+      skipped.push_back(name + ": " + found.failure);
       continue;
     }
+    if (found.detector != s.corners) others.push_back(name + ": found by " + found.detector);
     if (d.first.empty()) d.first = image;
-    d.views.push_back({board.points(), std::move(corners)});
+    d.views.push_back({board.points(), std::move(found.corners)});
     d.names.push_back(name);
   }
   progress.done();
   std::printf("corners: %dx%d board found in %zu of %zu images (%dx%d)\n", s.rows, s.cols,
               d.views.size(), files.size(), d.width, d.height);
-  if (missed > 0) std::printf("  (%d images without a complete board are not used)\n", missed);
+  std::printf("  detector %s", s.corners.c_str());
+  if (s.subpix > 0) std::printf(", cornerSubPix %dx%d", 2 * s.subpix + 1, 2 * s.subpix + 1);
+  if (s.subpix < 0) std::printf(", cornerSubPix with a window per corner");
+  std::printf("; where it misses, the other detectors are tried\n");
+  for (const auto& line : others) std::printf("  %s\n", line.c_str());
+  if (!skipped.empty()) std::printf("not used (%zu images):\n", skipped.size());
+  for (const auto& line : skipped) std::printf("  %s\n", line.c_str());
   return d;
 }
 
@@ -171,6 +187,63 @@ fishproj::CalibrationOptions options_from(const Settings& s) {
   return o;
 }
 
+/// The largest angle off the optical axis (radians) of any board corner, at the fitted poses.
+double widest_angle(const fishproj::CalibrationResult& r, const Detections& d) {
+  double widest = 0;
+  for (std::size_t v = 0; v < d.views.size(); ++v)
+    for (const auto& b : d.views[v].board_points) {
+      const Eigen::Vector3d p = (r.T_cam_board[v] * b).normalized();
+      widest = std::max(widest, std::acos(std::clamp(p.z(), -1.0, 1.0)));
+    }
+  return widest;
+}
+
+/// True when the standard deviation of parameter i exceeds a quarter of the range its value
+/// could plausibly take (the focal length itself, the image size, xi about -1 to 1, alpha 0 to
+/// 1, a KB4 coefficient about -1 to 1): the views do not determine it.
+bool undetermined(const fishproj::CalibrationResult& r, Eigen::Index i, const Detections& d) {
+  const std::string& name = r.param_names[std::size_t(i)];
+  const double range = name == "fx" || name == "fy" ? std::abs(r.params[i])
+                       : name == "cx"               ? double(d.width)
+                       : name == "cy"               ? double(d.height)
+                       : name == "alpha"            ? 1.0
+                                                    : 2.0;
+  return r.std_devs && !((*r.std_devs)[i] <= 0.25 * range);
+}
+
+/// A plain-language line, with a way out, for views that leave parameters undetermined.
+void explain_ill_posed(const fishproj::CalibrationResult& r, const Detections& d,
+                       const std::vector<std::string>& loose) {
+  auto has = [&](const char* name) {
+    return std::find(loose.begin(), loose.end(), name) != loose.end();
+  };
+  std::string list;
+  for (const auto& name : loose) list += (list.empty() ? "" : ", ") + name;
+  const double widest = widest_angle(r, d) * 180 / M_PI;
+  std::printf(
+      "  these views do not determine %s: many values fit them equally well, so the\n"
+      "  values above are one choice among them, not a measurement.\n",
+      loose.empty() ? "every parameter" : list.c_str());
+  if (r.model == "ds" && (has("xi") || has("alpha") || loose.empty())) {
+    std::printf(
+        "  The corners reach %.0f deg off the axis; over so narrow a view the double\n"
+        "  sphere's xi and alpha trade off against each other. Fit --model kb4 (or\n"
+        "  --model pinhole for a lens without fisheye distortion), or keep DS with\n"
+        "  --fix xi (xi held at 0)%s.\n",
+        widest, widest < 80 ? "" : ", or add views nearer the edge of the image");
+  } else if (r.model == "kb4" && (has("k3") || has("k4") || has("k2") || loose.empty())) {
+    std::printf(
+        "  The corners reach %.0f deg off the axis, too little for four distortion\n"
+        "  coefficients. Hold the higher ones with --fix k3,k4, fit --model\n"
+        "  equidistant, or add views nearer the edge of the image.\n",
+        widest);
+  } else {
+    std::printf(
+        "  Add views that tilt the board and reach the corners of the image, or hold the\n"
+        "  principal point with --fix cx,cy.\n");
+  }
+}
+
 void print_result(const fishproj::CalibrationResult& r, const Detections& d) {
   std::printf("\nper view:\n");
   for (std::size_t v = 0; v < d.views.size(); ++v)
@@ -178,14 +251,21 @@ void print_result(const fishproj::CalibrationResult& r, const Detections& d) {
   std::printf("total: RMS %.4f px over %zu views; noise estimate %.4f px per coordinate\n",
               r.rms_px, d.views.size(), r.sigma_px);
   std::printf("model %s:\n", r.model.c_str());
+  std::vector<std::string> loose;
   for (Eigen::Index i = 0; i < r.params.size(); ++i) {
-    if (r.std_devs)
-      std::printf("  %-6s %14.6f  +- %.6f\n", r.param_names[std::size_t(i)].c_str(), r.params[i],
+    const char* name = r.param_names[std::size_t(i)].c_str();
+    if (undetermined(r, i, d)) {
+      loose.push_back(name);
+      std::printf("  %-6s %14.6f  (+- %.3g: not determined by these views)\n", name, r.params[i],
                   (*r.std_devs)[i]);
-    else
-      std::printf("  %-6s %14.6f\n", r.param_names[std::size_t(i)].c_str(), r.params[i]);
+    } else if (r.std_devs) {
+      std::printf("  %-6s %14.6f  +- %.6f\n", name, r.params[i], (*r.std_devs)[i]);
+    } else {
+      std::printf("  %-6s %14.6f\n", name, r.params[i]);
+    }
   }
   if (!r.std_devs) std::printf("  (no standard deviations: these views leave a parameter free)\n");
+  if (!r.std_devs || !loose.empty()) explain_ill_posed(r, d, loose);
   if (r.other_minimum && r.other_minimum_delta_chi2 < 4.0) {
     std::printf("  note: another solution fits about as well (delta chi^2 %.2f):",
                 r.other_minimum_delta_chi2);
@@ -238,12 +318,7 @@ void draw_report(const std::string& path, const fishproj::CalibrationResult& r,
   cv::addWeighted(canvas, 0.5, shade, 0.5, 0, canvas);
 
   // The circle of the widest angle seen: where the calibration is supported by data.
-  double widest = 0;
-  for (std::size_t v = 0; v < d.views.size(); ++v)
-    for (const auto& b : d.views[v].board_points) {
-      const Eigen::Vector3d p = (r.T_cam_board[v] * b).normalized();
-      widest = std::max(widest, std::acos(std::clamp(p.z(), -1.0, 1.0)));
-    }
+  const double widest = widest_angle(r, d);
   std::vector<cv::Point> ring;
   for (int i = 0; i <= 360; ++i) {
     const double phi = i * M_PI / 180;
@@ -350,8 +425,11 @@ int main(int argc, char** argv) {
   app.add_option("--square", s.square, "square size in metres")
       ->check(fishproj::examples::finite_positive())
       ->capture_default_str();
-  app.add_option("--model", s.model, "ds, kb4, equidistant or pinhole")
-      ->check(CLI::IsMember({"ds", "kb4", "equidistant", "ef", "pinhole"}))
+  app.add_option("--model", s.model,
+                 "ds, kb4, equidistant, pinhole, ucm, eucm, fov, radtan (OpenCV's k1 k2 p1 p2 "
+                 "k3) or omni (Mei: xi, k1 k2 p1 p2)")
+      ->check(CLI::IsMember(
+          {"ds", "kb4", "equidistant", "ef", "pinhole", "ucm", "eucm", "fov", "radtan", "omni"}))
       ->capture_default_str();
   app.add_option("--out", s.out, "basalt calibration JSON to write");
   app.add_option("--kalibr", s.kalibr, "Kalibr camchain YAML to write");
@@ -363,8 +441,13 @@ int main(int argc, char** argv) {
   app.add_option("--loss-scale", s.loss_scale, "residual (px) where the robust loss sets in")
       ->check(fishproj::examples::finite_positive())
       ->capture_default_str();
-  app.add_option("--subpix", s.subpix, "cornerSubPix half window (px); 0: none")
-      ->check(CLI::Range(0, 50))
+  app.add_option("--corners", s.corners, "corner detector (see the README's corner table)")
+      ->check(CLI::IsMember(fishproj::examples::corner_detectors()))
+      ->capture_default_str();
+  app.add_option("--subpix", s.subpix,
+                 "cornerSubPix half window (px) after detection; 0: none; -1: per corner, up to "
+                 "5 px and a quarter of the square")
+      ->check(CLI::Range(-1, 50))
       ->capture_default_str();
   app.add_option("--demo-lens", s.demo_lens, "demo: embedded lens to render through")
       ->capture_default_str();
