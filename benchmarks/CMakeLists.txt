@@ -2,7 +2,7 @@
 # the machine it runs on (-O3 -march=native on this target only, never on fishproj itself).
 find_package(benchmark REQUIRED)
 find_package(Ceres 2.0 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(OpenCV QUIET COMPONENTS ccalib)
 
 file(GLOB FISHPROJ_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
