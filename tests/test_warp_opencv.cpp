@@ -47,8 +47,9 @@ const Fixture& fixture() {
 double max_difference(const cv::Mat& a, const cv::Mat& b) { return cv::norm(a, b, cv::NORM_INF); }
 
 /// cv::remap (INTER_LINEAR, BORDER_CONSTANT) with the CV_32FC2 map and with the CV_16SC2 +
-/// CV_16UC1 pair gives the fused warp's pixels within 1 grey level; the samplers
-/// follow cv::remap's arithmetic, so the images are in fact equal.
+/// CV_16UC1 pair gives exactly the fused warp's pixels: the samplers follow cv::remap's
+/// arithmetic (1/32-pixel weights, the same rounding), so no grey level may differ (measured:
+/// none does, for every model and channel count).
 TEST(OpenCvInterop, RemapWithExportedMapsMatchesFusedWarp) {
   const Fixture& f = fixture();
   for (Projection p : fishproj::kProjections) {
@@ -69,9 +70,8 @@ TEST(OpenCvInterop, RemapWithExportedMapsMatchesFusedWarp) {
       cv::remap(in, a, map32, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, border);
       cv::remap(in, b, map16.first, map16.second, cv::INTER_LINEAR, cv::BORDER_CONSTANT, border);
       const cv::Mat mine = fishproj::interop::to_mat(ours.view());
-      EXPECT_LE(max_difference(a, mine), 1) << short_name(p) << " channels " << src->channels();
-      EXPECT_LE(max_difference(b, mine), 1) << short_name(p) << " channels " << src->channels();
       EXPECT_EQ(max_difference(a, mine), 0) << short_name(p) << " channels " << src->channels();
+      EXPECT_EQ(max_difference(b, mine), 0) << short_name(p) << " channels " << src->channels();
     }
   }
 }
