@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+"""Absolute 3D poses of the README's sample from Python: fishproj's per-person pipeline with the
+converted BlazePose landmark model run by OpenCV DNN (cv2.dnn) in Python.
+
+    bash scripts/setup_models.sh                        # models/blazepose_{lite,full,heavy}.onnx
+    build/examples/fishproj_make_sample --out data/sample
+    PYTHONPATH=build/python /usr/bin/python3 examples/python/pose_blazepose.py --out poses.json
+
+The network adapter is the function `blazepose(net)`: crop in (256x256 RGB uint8), 2D crop pixels
+and metric 3D offsets out, with BlazePose's conventions (docs/network.md): landmark x, y have the
+pixel edge at 0 (crop pixel = x - 0.5), world landmarks are metres from the hips' midpoint in the
+crop camera's axes; the box's longer side spans 1 / 1.25 of the crop (margin 0.25). Any other
+runtime (onnxruntime, PyTorch) only replaces that function.
+"""
+import argparse
+import json
+import pathlib
+import sys
+
+import cv2
+import numpy as np
+
+import fishproj
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BODY = 33  # BlazePose's body landmarks (of 39 with the auxiliary ones)
+
+
+def blazepose(net):
+    """A crop network for fishproj.estimate_person over a cv2.dnn BlazePose landmark model."""
+    def predict(crop):
+        blob = cv2.dnn.blobFromImage(crop, 1.0 / 255.0, swapRB=False, crop=False, ddepth=cv2.CV_32F)
+        net.setInput(blob, "input")
+        landmarks, presence, world = net.forward(["landmarks", "presence", "world_landmarks"])
+        lm = landmarks.reshape(-1, 5)[:BODY]
+        uv = lm[:, :2].astype(np.float64) - 0.5           # pixel centres at integers
+        offsets = world.reshape(-1, 3)[:BODY].astype(np.float64) * 1000.0  # m -> mm
+        confidence = 1.0 / (1.0 + np.exp(-lm[:, 3].astype(np.float64)))
+        return uv, offsets, confidence, float(presence.reshape(-1)[0])
+    return predict
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--image", default=str(ROOT / "data/sample/basketball_ds.png"))
+    parser.add_argument("--camera", default=str(ROOT / "examples/data/sample/camera.json"))
+    parser.add_argument("--boxes", default=str(ROOT / "examples/data/sample/boxes.json"))
+    parser.add_argument("--model", default=str(ROOT / "models/blazepose_full.onnx"))
+    parser.add_argument("--projection", default="hybrid", help="ph, ef, ds, cc, ec or hybrid")
+    parser.add_argument("--out", help="poses JSON to write")
+    args = parser.parse_args(argv)
+    for what, path, how in [("model", args.model, "bash scripts/setup_models.sh"),
+                            ("image", args.image,
+                             "build/examples/fishproj_make_sample --out data/sample")]:
+        if not pathlib.Path(path).is_file():
+            print(f"pose_blazepose.py: {what} '{path}' not found; make it with: {how}",
+                  file=sys.stderr)
+            return 1
+    try:
+        cam = fishproj.read_calibration(args.camera)[0]
+        with open(args.boxes) as f:
+            boxes = json.load(f)
+    except (fishproj.FileError, OSError, ValueError) as e:
+        print(f"pose_blazepose.py: {e}", file=sys.stderr)
+        return 1
+    bgr = cv2.imread(args.image, cv2.IMREAD_COLOR)
+    if bgr is None:
+        print(f"pose_blazepose.py: cannot read '{args.image}'", file=sys.stderr)
+        return 1
+    rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    net = cv2.dnn.readNetFromONNX(args.model)
+    network = blazepose(net)
+    projection = None if args.projection == "hybrid" else args.projection.upper()
+    people = []
+    for box in boxes:
+        try:
+            e = fishproj.estimate_person(network, cam.camera, rgb, box, projection=projection,
+                                         margin=0.25)
+        except (ValueError, RuntimeError) as err:
+            print(f"box {box}: {err}")
+            continue
+        root = e["root_mm"]
+        print(f"box {box}: {e['projection'].name} (MBBA {e['mbba_deg']:.1f} deg), presence "
+              f"{e['presence']:.2f}, root ({root[0]:.0f}, {root[1]:.0f}, {root[2]:.0f}) mm, "
+              f"network {e['times']['network_ms']:.1f} ms")
+        people.append({"box": list(box), "projection": e["projection"].name,
+                       "mbba_deg": e["mbba_deg"], "presence": e["presence"],
+                       "root_mm": root.tolist(), "joints_mm": e["joints_mm"].tolist(),
+                       "uv_image": np.where(e["uv_valid"][:, None], e["uv_input"], None).tolist()})
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump({"image": args.image, "people": people}, f, indent=1)
+        print(f"wrote {args.out}")
+    return 0 if people else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,181 @@
+"""Cameras: project / unproject of numpy arrays against the models' formulas, masks, Jacobians,
+array layouts and the error paths."""
+import numpy as np
+import pytest
+
+import fishproj
+from conftest import MV_2P4MP_195, sphere_points
+
+K4 = [400.0, 410.0, 320.5, 240.5]
+KB4 = K4 + [0.02, -0.01, 0.003, -0.0005]
+
+
+def ref_project(name, k, p):
+    """The projections of DESIGN.md written with numpy (float64)."""
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    fx, fy, cx, cy = k[:4]
+    rho = np.hypot(x, y)
+    if name == "pinhole":
+        mx, my = x / z, y / z
+    elif name in ("equidistant", "kb4"):
+        theta = np.arctan2(rho, z)
+        if name == "kb4":
+            t2 = theta * theta
+            theta = theta * (1 + t2 * (k[4] + t2 * (k[5] + t2 * (k[6] + t2 * k[7]))))
+        mx, my = theta * x / rho, theta * y / rho
+    elif name == "ds":
+        xi, alpha = k[4], k[5]
+        d1 = np.sqrt(x * x + y * y + z * z)
+        kk = xi * d1 + z
+        d2 = np.sqrt(x * x + y * y + kk * kk)
+        n = alpha * d2 + (1 - alpha) * kk
+        mx, my = x / n, y / n
+    elif name == "cc":
+        mx, my = np.arctan2(x, z), y / np.hypot(x, z)
+    elif name == "ec":
+        mx, my = np.arctan2(x, z), np.arctan2(y, np.hypot(x, z))
+    return np.stack([fx * mx + cx, fy * my + cy], axis=1)
+
+
+MODELS = [("pinhole", K4, 80, fishproj.Pinhole), ("equidistant", K4, 170, fishproj.Equidistant),
+          ("ds", MV_2P4MP_195, 97, fishproj.DoubleSphere),
+          ("cc", K4, 80, fishproj.CentralCylindrical),
+          ("ec", K4, 170, fishproj.EquidistantCylindrical),
+          ("kb4", KB4, 100, fishproj.KannalaBrandt4)]
+
+
+@pytest.mark.parametrize("name,k,max_deg,cls", MODELS)
+def test_project_matches_formulas(name, k, max_deg, cls, rng):
+    cam = fishproj.camera(name, k)
+    assert isinstance(cam, cls) and isinstance(cam, fishproj.Camera)
+    assert cam.name == name and cam.num_params == len(k)
+    np.testing.assert_array_equal(cam.params, k)
+    p = sphere_points(rng, 2000, max_deg)
+    uv, valid = cam.project(p)
+    assert uv.shape == (2000, 2) and uv.dtype == np.float64
+    assert valid.shape == (2000,) and valid.dtype == np.bool_
+    assert valid.all()
+    # Double: the batch kernels follow the scalar model to a few ulps; 1e-9 px on values up to
+    # about 2000 px leaves room for atan2 / sqrt rounding in either implementation.
+    np.testing.assert_allclose(uv, ref_project(name, k, p), rtol=0, atol=1e-9)
+    # Float32 input runs the float kernels: float rounding of about 1e-7 relative on 2000 px
+    # plus the inputs' own rounding to float gives well under 2e-3 px.
+    uv32, valid32 = cam.project(p.astype(np.float32))
+    assert uv32.dtype == np.float32 and valid32.all()
+    np.testing.assert_allclose(uv32, ref_project(name, k, p.astype(np.float32).astype(np.float64)),
+                               rtol=0, atol=2e-3)
+
+
+@pytest.mark.parametrize("name,k,max_deg,cls", MODELS)
+def test_unproject_round_trip(name, k, max_deg, cls, rng):
+    cam = cls(k)
+    p = sphere_points(rng, 2000, max_deg)
+    uv, valid = cam.project(p)
+    rays, rvalid = cam.unproject(uv)
+    assert rays.shape == (2000, 3) and rvalid.all()
+    # Unit rays along the points: 1e-9 covers KB4's Newton iterations and double rounding.
+    np.testing.assert_allclose(np.linalg.norm(rays, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(rays, p / np.linalg.norm(p, axis=1, keepdims=True), atol=1e-9)
+
+
+def test_validity_mask():
+    ph = fishproj.camera("ph", K4)
+    p = np.array([[0.1, 0.2, 1.0], [0.1, 0.2, -1.0], [0.0, 0.0, 0.0], [np.nan, 0, 1],
+                  [np.inf, 0, 1]])
+    uv, valid = ph.project(p)
+    np.testing.assert_array_equal(valid, [True, False, False, False, False])
+    # DS: valid iff z > -w2 * d1 (DESIGN.md).
+    ds = fishproj.camera("ds", MV_2P4MP_195)
+    xi, alpha = MV_2P4MP_195[4:]
+    w1 = alpha / (1 - alpha) if alpha <= 0.5 else (1 - alpha) / alpha
+    w2 = (w1 + xi) / np.sqrt(2 * w1 * xi + xi * xi + 1)
+    ang = np.radians(np.linspace(0, 179, 359))
+    q = np.stack([np.sin(ang), np.zeros_like(ang), np.cos(ang)], axis=1)
+    _, v = ds.project(q)
+    np.testing.assert_array_equal(v, q[:, 2] > -w2)
+    # Unprojection: EF is valid inside theta < pi only.
+    ef = fishproj.camera("ef", K4)
+    uv = np.array([[320.5 + 400 * 3.0, 240.5], [320.5 + 400 * 3.2, 240.5]])
+    _, v = ef.unproject(uv)
+    np.testing.assert_array_equal(v, [True, False])
+
+
+@pytest.mark.parametrize("name,k,max_deg,cls", MODELS)
+def test_jacobians_central_differences(name, k, max_deg, cls, rng):
+    cam = cls(k)
+    p = sphere_points(rng, 50, max_deg * 0.95)
+    uv, valid, J = cam.project(p, jacobians=True)
+    assert J.shape == (50, 2, 3)
+    h = 1e-6
+    for c in range(3):
+        e = np.zeros(3)
+        e[c] = h
+        num = (cam.project(p + e)[0] - cam.project(p - e)[0]) / (2 * h)
+        # Central differences have error O(h^2 f''') plus rounding O(eps |uv| / h), about 1e-6
+        # px per metre here; 1e-4 relative to the derivative's size leaves room at the edges.
+        np.testing.assert_allclose(J[:, :, c], num, rtol=1e-4, atol=1e-4)
+    rays, rvalid, Jr = cam.unproject(uv, jacobians=True)
+    assert Jr.shape == (50, 3, 2)
+    for c in range(2):
+        e = np.zeros(2)
+        e[c] = 1e-4
+        num = (cam.unproject(uv + e)[0] - cam.unproject(uv - e)[0]) / 2e-4
+        # Rays change by about 1 / f = 2e-3 per pixel; a 1e-4 px step gives differences good to
+        # about 1e-9, and 1e-6 absolute covers the curvature term.
+        np.testing.assert_allclose(Jr[:, :, c], num, atol=1e-6)
+    # Float32 Jacobians of the same points agree with the double ones to float precision.
+    _, _, J32 = cam.project(p.astype(np.float32), jacobians=True)
+    assert J32.dtype == np.float32
+    np.testing.assert_allclose(J32, J, rtol=2e-3, atol=2e-3 * np.abs(J).max())
+
+
+def test_layouts_zero_copy_and_copies(rng):
+    cam = fishproj.camera("ds", MV_2P4MP_195)
+    wide = rng.uniform(-1, 1, (300, 5))
+    wide[:, 2] += 2.0
+    ref, ref_valid = cam.project(np.ascontiguousarray(wide[:, :3]))
+    # Rows of a wider array (mapped in place with their stride), every other row, a Fortran
+    # array and a transposed view (copied): all the same values.
+    for view, rows in [(wide[:, :3], slice(None)), (wide[::2, :3], slice(None, None, 2)),
+                       (np.asfortranarray(wide[:, :3]), slice(None)),
+                       (np.ascontiguousarray(wide[:, :3].T).T, slice(None))]:
+        uv, valid = cam.project(view)
+        np.testing.assert_array_equal(uv, ref[rows])
+        np.testing.assert_array_equal(valid, ref_valid[rows])
+    # Lists are taken too.
+    uv, _ = cam.project(wide[:2, :3].tolist())
+    np.testing.assert_array_equal(uv, ref[:2])
+    # The input is not modified; threads give the same result.
+    before = wide.copy()
+    cam.project(wide[:, :3], threads=2)
+    np.testing.assert_array_equal(wide, before)
+    big = sphere_points(rng, 300_000, 95)
+    np.testing.assert_array_equal(cam.project(big, threads=2)[0], cam.project(big)[0])
+    # Empty batches.
+    uv, valid, J = cam.project(np.zeros((0, 3)), jacobians=True)
+    assert uv.shape == (0, 2) and valid.shape == (0,) and J.shape == (0, 2, 3)
+
+
+def test_errors():
+    cam = fishproj.camera("ds", MV_2P4MP_195)
+    with pytest.raises(TypeError, match="float32 or float64"):
+        cam.project(np.zeros((4, 3), dtype=np.int64))
+    with pytest.raises(TypeError, match="float32 or float64"):
+        cam.unproject(np.zeros((4, 2), dtype=np.float16))
+    with pytest.raises(ValueError, match=r"shape \(N, 3\), got shape \(4, 2\)"):
+        cam.project(np.zeros((4, 2)))
+    with pytest.raises(ValueError, match=r"shape \(N, 2\)"):
+        cam.unproject(np.zeros(2))
+    with pytest.raises(ValueError, match="threads"):
+        cam.project(np.zeros((4, 3)), threads=-1)
+    with pytest.raises(ValueError, match="not finite"):
+        fishproj.camera("ds", [593.55, np.nan, 959.5, 599.5, -0.172, 0.593])
+    with pytest.raises(ValueError, match="outside the model's domain"):
+        fishproj.camera("ds", [593.55, 593.5, 959.5, 599.5, -0.172, 1.5])
+    with pytest.raises(ValueError, match="unknown camera model 'omni'"):
+        fishproj.camera("omni", K4)
+    with pytest.raises(ValueError, match="takes 6 parameters, got 4"):
+        fishproj.DoubleSphere(K4)
+    with pytest.raises(ValueError, match="1-D"):
+        fishproj.camera("pinhole", [[1, 2], [3, 4]])
+    assert "fishproj.camera('ds'" in repr(cam)
