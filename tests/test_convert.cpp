@@ -128,12 +128,20 @@ TEST(Convert, PinholeIntoDoubleSphereIsExact) {
   const fishproj::Pinhole<double> ph(Eigen::Vector4d(500, 505, 320.5, 240.5));
   const ConversionResult r = convert_camera<fishproj::DoubleSphere>(ph, 640, 480);
   EXPECT_TRUE(r.converged) << r.solver_report;
-  EXPECT_LT(r.max_px, 1e-6);
   const Eigen::VectorXd p = r.camera.params();
-  EXPECT_NEAR(p[0], 500, 1e-4);
-  EXPECT_NEAR(p[1], 505, 1e-4);
-  EXPECT_NEAR(p[4], 0, 1e-6);
-  EXPECT_NEAR(p[5], 0, 1e-6);
+  std::printf("PH -> DS: fx %+.3g fy %+.3g cx %+.3g cy %+.3g xi %.3g alpha %.3g, max %.3g px\n",
+              p[0] - 500, p[1] - 505, p[2] - 320.5, p[3] - 240.5, p[4], p[5], r.max_px);
+  // An exact fit: measured (g++ 12, x86-64) 2.4e-13 px at most, focal lengths 1.2e-12 px off,
+  // the principal point exact, xi and alpha 2.4e-15 from 0. The bounds leave a factor of ~1000
+  // (the focal lengths, the pixels) and ~400 (xi, alpha) for a solver that stops one step
+  // earlier or rounds differently in another build.
+  EXPECT_LT(r.max_px, 1e-9);
+  EXPECT_NEAR(p[0], 500, 1e-9);
+  EXPECT_NEAR(p[1], 505, 1e-9);
+  EXPECT_NEAR(p[2], 320.5, 1e-9);
+  EXPECT_NEAR(p[3], 240.5, 1e-9);
+  EXPECT_NEAR(p[4], 0, 1e-12);
+  EXPECT_NEAR(p[5], 0, 1e-12);
 }
 
 TEST(Convert, EquidistantIntoDoubleSphereIsCloseButNotExact) {
