@@ -87,6 +87,10 @@ def models():
     # round trip by 0.04 px.
     model_seed("ds", True, [300, 300, 320, 240, 0.2, 0.5],
                [(320 + 3e8, 240, 1), (320 - 2e8, 240 + 2e8, 1), (320, 240 + 3e8, 1)])
+    # DS, xi = -1: a far pixel's ray lies where k = xi d1 + z cancels (fuzz_models.cpp,
+    # imprecise_projection); its round trip missed by more than the conditioning allows.
+    model_seed("ds", False, [300, 300, 320, -0.2, -1, 0.001],
+               [(0, -1258291.125, 4.17e-08), (320, 240, 1), (330, 250, 7)])
 
 
 if __name__ == "__main__":

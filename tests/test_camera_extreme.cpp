@@ -241,8 +241,12 @@ TEST(DoubleSphereAlphaHalf, BatchEqualsScalarFarOut) {
     Eigen::Vector2d expected;
     ASSERT_EQ(valid(i), cam.project(points.col(i), expected)) << i;
     if (!valid(i)) continue;
-    // The same operations in the same order (no trigonometry in DS): to the bit.
-    EXPECT_EQ(uv.col(i), expected) << i;
+    // The same operations in the same order (no trigonometry in DS): equal to the bit unless
+    // the compiler contracts multiply-adds differently (-march with FMA): then within 16 ulps
+    // (about ten operations rounding once each, with room).
+    const double scale = (expected - Eigen::Vector2d(320, 240)).norm();
+    EXPECT_LE((uv.col(i) - expected).norm(), 16 * std::numeric_limits<double>::epsilon() * scale)
+        << i;
   }
 }
 
