@@ -23,6 +23,14 @@ foreach(src IN LISTS FISHPROJ_TEST_SOURCES)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT 600)
 endforeach()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/output)
+# The chessboard photos of Debian's opencv-doc (installed by scripts/setup.sh) for test_corners,
+# which fails naming the folder where they are missing.
+set(FISHPROJ_OPENCV_SAMPLES_DIR /usr/share/doc/opencv-doc/examples/data CACHE PATH
+    "OpenCV's sample data (left01.jpg ... left14.jpg)")
+if(TARGET test_corners)
+  target_compile_definitions(test_corners PRIVATE
+    FISHPROJ_OPENCV_SAMPLES_DIR="${FISHPROJ_OPENCV_SAMPLES_DIR}")
+endif()
 
 # Consumer tests: a project that uses an installed fishproj through find_package, and one that
 # pulls the source tree in with add_subdirectory. Each configures, builds and runs a tiny app.
