@@ -23,7 +23,7 @@ if(FISHPROJ_BUILD_TESTS)
   file(MAKE_DIRECTORY ${_out})
   set(_smoke_fov fishproj_fov)
   set(_smoke_crops fishproj_crops --out ${_out}/crops.png)
-  set(_smoke_study fishproj_study --scenes 300 --json ${_out}/study.json --plots ${_out}/plots)
+  set(_smoke_study fishproj_study --scenes 300 --json ${_out}/study.json)
   set(_smoke_convert fishproj_convert --from ${PROJECT_SOURCE_DIR}/tests/data/io/opencv_fisheye.yaml
                      --to-model ds --out ${_out}/converted.json)
   set(_smoke_calibrate fishproj_calibrate --out ${_out}/calibration.json

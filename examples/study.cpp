@@ -10,16 +10,16 @@
 // is warped: the oracle needs only the crop geometry.
 //
 //   fishproj_study [--scenes N] [--seed S] [--lens NAME] [--noise-px P] [--noise-mm M]
-//                  [--json out.json] [--plots DIR]
+//                  [--json out.json]
 // Defaults: 10000 scenes, seed 1, lens mv_2p4mp_195, 5 px and 50 mm of noise (roughly what a
 // good crop network gets wrong), so that the projections' geometric differences show.
+// The figures are drawn from the JSON by examples/python/plots.py (matplotlib).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <fishproj/fishproj.hpp>
 #include <fishproj/pose/absolute_pose.hpp>
 #include <fishproj/pose/extent.hpp>
@@ -27,10 +27,7 @@
 #include <fishproj/pose/metrics.hpp>
 #include <fstream>
 #include <limits>
-#include <map>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -58,7 +55,7 @@ struct Config {
   double noise_px = 5.0, noise_mm = 50.0, box_margin = 0.15;
   int crop_size = 256;
   int min_bin = 20;
-  std::string json, plots;
+  std::string json;
 };
 
 /// One compared method: a projection, or a hybrid rule over the PH and DS results.
@@ -170,271 +167,6 @@ Outcome run(const Config& cfg, const Camera& lens, const Eigen::Vector2i& size, 
 
 // --- figures: PNG drawn with OpenCV at twice the size, then downsampled for smooth edges -----
 
-struct Series {
-  std::string name;
-  cv::Scalar color;
-  std::vector<double> x, y;
-};
-
-struct Figure {
-  std::string title, subtitle, xlabel, ylabel;
-  double x0, x1, y0, y1;
-};
-
-/// A "nice" tick step (1, 2 or 5 times a power of ten) for about `count` ticks over `range`.
-double nice_step(double range, int count) {
-  const double raw = range / count, p = std::pow(10.0, std::floor(std::log10(raw)));
-  for (double m : {1.0, 2.0, 5.0}) {
-    if (m * p >= raw) return m * p;
-  }
-  return 10 * p;
-}
-
-class Canvas {
- public:
-  static constexpr int kScale = 2, kW = 900 * kScale, kH = 540 * kScale;
-  explicit Canvas(const Figure& f) : f_(f), img_(kH, kW, CV_8UC3, cv::Scalar(255, 255, 255)) {
-    const double sx = nice_step(f.x1 - f.x0, 9), sy = nice_step(f.y1 - f.y0, 6);
-    for (double x = std::ceil(f.x0 / sx) * sx; x <= f.x1 + 1e-9; x += sx) {
-      cv::line(img_, to_px(x, f.y0), to_px(x, f.y1), cv::Scalar(232, 232, 232), kScale);
-      text(number(x), to_px(x, f.y0) + cv::Point(0, 26 * kScale), 0.45, true);
-    }
-    for (double y = std::ceil(f.y0 / sy) * sy; y <= f.y1 + 1e-9; y += sy) {
-      cv::line(img_, to_px(f.x0, y), to_px(f.x1, y), cv::Scalar(232, 232, 232), kScale);
-      text(number(y), to_px(f.x0, y) + cv::Point(-10 * kScale, 6 * kScale), 0.45, false, true);
-    }
-    cv::rectangle(img_, to_px(f.x0, f.y1), to_px(f.x1, f.y0), cv::Scalar(60, 60, 60), kScale);
-    const int centre = (kLeft + kW - kRight) / 2;
-    text(f.title, cv::Point(centre, 30 * kScale), 0.65, true);
-    text(f.subtitle, cv::Point(centre, 54 * kScale), 0.42, true, false, cv::Scalar(110, 110, 110));
-    text(f.xlabel, cv::Point(centre, kH - 12 * kScale), 0.5, true);
-    // The y label, written horizontally above the axis (OpenCV cannot rotate text).
-    text(f.ylabel, cv::Point(kLeft - 60 * kScale, kTop - 12 * kScale), 0.5);
-  }
-
-  cv::Point to_px(double x, double y) const {
-    const double u = kLeft + (x - f_.x0) / (f_.x1 - f_.x0) * (kW - kLeft - kRight);
-    const double v = kH - kBottom - (y - f_.y0) / (f_.y1 - f_.y0) * (kH - kTop - kBottom);
-    return cv::Point(int(std::lround(u)), int(std::lround(v)));
-  }
-
-  void lines(const std::vector<Series>& series) {
-    for (std::size_t s = 0; s < series.size(); ++s) {
-      const Series& d = series[s];
-      for (std::size_t i = 0; i + 1 < d.x.size(); ++i) {
-        cv::line(img_, to_px(d.x[i], d.y[i]), to_px(d.x[i + 1], d.y[i + 1]), d.color, 3 * kScale,
-                 cv::LINE_AA);
-      }
-      for (std::size_t i = 0; i < d.x.size(); ++i) marker(to_px(d.x[i], d.y[i]), s, d.color);
-    }
-    legend(series);
-  }
-
-  void dots(const std::vector<double>& x, const std::vector<double>& y, cv::Scalar color) {
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      cv::circle(img_, to_px(x[i], y[i]), 2 * kScale, color, cv::FILLED, cv::LINE_AA);
-    }
-  }
-
-  void bars(const std::vector<double>& lo, const std::vector<double>& count, cv::Scalar color,
-            double width) {
-    for (std::size_t i = 0; i < lo.size(); ++i) {
-      cv::rectangle(img_, to_px(lo[i] + 0.08 * width, count[i]), to_px(lo[i] + 0.92 * width, f_.y0),
-                    color, cv::FILLED);
-    }
-  }
-
-  void legend(const std::vector<Series>& series) {
-    int text_width = 0;
-    for (const Series& d : series) {
-      int baseline = 0;
-      text_width = std::max(
-          text_width,
-          cv::getTextSize(d.name, cv::FONT_HERSHEY_SIMPLEX, 0.5 * kScale, kScale, &baseline).width);
-    }
-    const int row = 26 * kScale, width = text_width + 74 * kScale;
-    const int height = row * int(series.size()) + 12 * kScale, gap = 10 * kScale;
-    // The corner of the plot whose box covers the fewest data points.
-    cv::Rect box;
-    std::size_t fewest = std::numeric_limits<std::size_t>::max();
-    for (const cv::Point corner :
-         {cv::Point(kW - kRight - gap - width, kTop + gap),
-          cv::Point(kW - kRight - gap - width, kH - kBottom - gap - height),
-          cv::Point(kLeft + gap, kTop + gap),
-          cv::Point(kLeft + gap, kH - kBottom - gap - height)}) {
-      const cv::Rect candidate(corner, cv::Size(width, height));
-      std::size_t covered = 0;
-      for (const Series& d : series) {
-        for (std::size_t i = 0; i < d.x.size(); ++i)
-          covered += candidate.contains(to_px(d.x[i], d.y[i]));
-      }
-      if (covered < fewest) fewest = covered, box = candidate;
-    }
-    cv::rectangle(img_, box, cv::Scalar(255, 255, 255), cv::FILLED);
-    cv::rectangle(img_, box, cv::Scalar(200, 200, 200), kScale);
-    const int x = box.x + 10 * kScale;
-    int y = box.y + 19 * kScale;
-    for (std::size_t s = 0; s < series.size(); ++s, y += row) {
-      cv::line(img_, cv::Point(x, y), cv::Point(x + 34 * kScale, y), series[s].color, 3 * kScale,
-               cv::LINE_AA);
-      marker(cv::Point(x + 17 * kScale, y), s, series[s].color);
-      text(series[s].name, cv::Point(x + 44 * kScale, y + 6 * kScale), 0.5);
-    }
-  }
-
-  void save(const std::string& path) const {
-    cv::Mat small;
-    cv::resize(img_, small, cv::Size(kW / kScale, kH / kScale), 0, 0, cv::INTER_AREA);
-    if (!cv::imwrite(path, small, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
-      throw std::runtime_error("cannot write " + path);
-    }
-  }
-
- private:
-  static constexpr int kLeft = 80 * kScale, kRight = 24 * kScale, kTop = 92 * kScale,
-                       kBottom = 62 * kScale;
-
-  static std::string number(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%g", std::abs(v) < 1e-9 ? 0.0 : v);
-    return buf;
-  }
-
-  void text(const std::string& s, cv::Point at, double size, bool centred = false,
-            bool right = false, cv::Scalar color = cv::Scalar(30, 30, 30)) {
-    const double scale = size * kScale;
-    const int thickness = kScale;
-    int baseline = 0;
-    const cv::Size extent =
-        cv::getTextSize(s, cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline);
-    if (centred) at.x -= extent.width / 2;
-    if (right) at.x -= extent.width;
-    cv::putText(img_, s, at, cv::FONT_HERSHEY_SIMPLEX, scale, color, thickness, cv::LINE_AA);
-  }
-
-  /// Marker shape by series index, so that series stay apart in grey scale too.
-  void marker(cv::Point p, std::size_t index, cv::Scalar color) {
-    const int r = 6 * kScale;
-    switch (index % 5) {
-      case 0:
-        cv::circle(img_, p, r, color, cv::FILLED, cv::LINE_AA);
-        break;
-      case 1:
-        cv::rectangle(img_, p - cv::Point(r, r), p + cv::Point(r, r), color, cv::FILLED);
-        break;
-      case 2: {
-        const std::vector<cv::Point> tri{p + cv::Point(0, -r), p + cv::Point(r, r),
-                                         p + cv::Point(-r, r)};
-        cv::fillConvexPoly(img_, tri, color, cv::LINE_AA);
-        break;
-      }
-      case 4:
-        cv::circle(img_, p, r, cv::Scalar(255, 255, 255), cv::FILLED, cv::LINE_AA);
-        cv::circle(img_, p, r, color, 2 * kScale, cv::LINE_AA);
-        break;
-      default: {
-        const std::vector<cv::Point> diamond{p + cv::Point(0, -r), p + cv::Point(r, 0),
-                                             p + cv::Point(0, r), p + cv::Point(-r, 0)};
-        cv::fillConvexPoly(img_, diamond, color, cv::LINE_AA);
-      }
-    }
-  }
-
-  Figure f_;
-  cv::Mat img_;
-};
-
-/// Colours (BGR) of the methods, in the order of the study's methods.
-const std::vector<cv::Scalar> kColors{{180, 119, 31}, {14, 127, 255},  {44, 160, 44},
-                                      {40, 39, 214},  {189, 103, 148}, {30, 30, 30},
-                                      {140, 140, 140}};
-
-double metric_of(const fishproj::MetricSummary& s, const std::string& metric) {
-  if (metric == "mpjpe") return s.mpjpe;
-  if (metric == "a_mpjpe") return s.a_mpjpe;
-  if (metric == "pck150") return s.pck;
-  return s.a_pck;
-}
-
-void write_figures(const Config& cfg, const std::vector<Method>& methods,
-                   const std::vector<SceneStats>& scenes) {
-  std::filesystem::create_directories(cfg.plots);
-  char note[256];
-  std::snprintf(note, sizeof note,
-                "%zu synthetic scenes, lens %s, noise %g px / %g mm, seed %llu; bins of 10 deg "
-                "with >= %d scenes",
-                scenes.size(), cfg.lens.c_str(), cfg.noise_px, cfg.noise_mm,
-                static_cast<unsigned long long>(cfg.seed), cfg.min_bin);
-  struct Panel {
-    std::string metric, label, file;
-    std::vector<std::size_t> methods;
-  };
-  const std::vector<Panel> panels{
-      {"mpjpe", "MPJPE [mm]", "mpjpe_vs_mpja", {0, 1, 2, 3, 4}},
-      {"a_mpjpe", "A-MPJPE [mm]", "a_mpjpe_vs_mpja", {0, 1, 2, 3, 4}},
-      {"pck150", "PCK150 [%]", "pck150_vs_mpja", {0, 1, 2, 3, 4}},
-      {"a_pck150", "A-PCK150 [%]", "a_pck150_vs_mpja", {0, 1, 2, 3, 4}},
-      {"mpjpe", "MPJPE [mm]", "mpjpe_hybrid_vs_mpja", {0, 2, 5, 6}},
-  };
-  for (const Panel& panel : panels) {
-    std::vector<Series> series;
-    double lo = 1e300, hi = -1e300, xmax = 0;
-    for (std::size_t m : panel.methods) {
-      Series s{methods[m].name, kColors[m], {}, {}};
-      for (const auto& bin : methods[m].bins.bins()) {
-        if (int(bin.summary.num_samples) < cfg.min_bin) continue;
-        s.x.push_back((bin.lo_deg + bin.hi_deg) / 2);
-        s.y.push_back(metric_of(bin.summary, panel.metric));
-        lo = std::min(lo, s.y.back());
-        hi = std::max(hi, s.y.back());
-        xmax = std::max(xmax, bin.hi_deg);
-      }
-      series.push_back(s);
-    }
-    if (lo > hi) continue;
-    const double pad = 0.08 * (hi - lo) + 1e-6;
-    Canvas c({panel.label + " vs MPJA", note, "MPJA [deg]", panel.label, 0, std::max(xmax, 10.0),
-              std::max(0.0, lo - pad), hi + pad});
-    c.lines(series);
-    c.save(cfg.plots + "/" + panel.file + ".png");
-  }
-  // CoMD against MPJA: every scene, and the mean per 10-degree bin.
-  std::vector<double> x, y;
-  std::map<int, std::pair<double, int>> mean;
-  double ymax = 0, xmax = 0;
-  for (const SceneStats& s : scenes) {
-    x.push_back(s.mpja_deg);
-    y.push_back(s.comd_mm);
-    ymax = std::max(ymax, s.comd_mm);
-    xmax = std::max(xmax, s.mpja_deg);
-    auto& [sum, n] = mean[int(s.mpja_deg / 10)];
-    sum += s.comd_mm;
-    ++n;
-  }
-  Series m{"mean per 10 deg bin", cv::Scalar(40, 39, 214), {}, {}};
-  for (const auto& [bin, value] : mean) {
-    m.x.push_back(10 * bin + 5);
-    m.y.push_back(value.first / value.second);
-  }
-  Canvas comd({"CoMD vs MPJA", note, "MPJA [deg]", "CoMD [mm]", 0, 10 * std::ceil(xmax / 10), 0,
-               ymax * 1.05});
-  comd.dots(x, y, cv::Scalar(220, 190, 150));
-  comd.lines({m});
-  comd.save(cfg.plots + "/comd_vs_mpja.png");
-  // MPJA histogram.
-  std::vector<double> lo, count;
-  double cmax = 0;
-  for (const auto& [bin, value] : mean) {
-    lo.push_back(10.0 * bin);
-    count.push_back(value.second);
-    cmax = std::max(cmax, double(value.second));
-  }
-  Canvas hist({"MPJA histogram", note, "MPJA [deg]", "scenes", 0, 10 * std::ceil(xmax / 10), 0,
-               cmax * 1.08});
-  hist.bars(lo, count, cv::Scalar(180, 119, 31), 10);
-  hist.save(cfg.plots + "/mpja_histogram.png");
-}
-
 nlohmann::json summary_json(const fishproj::MetricSummary& s) {
   return {{"n", s.num_samples}, {"mpjpe", s.mpjpe},    {"a_mpjpe", s.a_mpjpe},
           {"pck150", s.pck},    {"a_pck150", s.a_pck}, {"pa_mpjpe", s.pa_mpjpe},
@@ -464,7 +196,6 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(16, 4096))
       ->capture_default_str();
   app.add_option("--json", cfg.json, "write the results as JSON");
-  app.add_option("--plots", cfg.plots, "write the figures (PNG) into this directory");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -546,10 +277,17 @@ int main(int argc, char** argv) {
 
     if (!cfg.json.empty()) {
       nlohmann::json out;
-      out["config"] = {{"scenes", scenes.size()},    {"seed", cfg.seed},
-                       {"lens", cfg.lens},           {"noise_px", cfg.noise_px},
-                       {"noise_mm", cfg.noise_mm},   {"box_margin", cfg.box_margin},
-                       {"crop_size", cfg.crop_size}, {"units", "mm and percent"}};
+      out["config"] = {
+          {"scenes", scenes.size()},    {"seed", cfg.seed},         {"lens", cfg.lens},
+          {"noise_px", cfg.noise_px},   {"noise_mm", cfg.noise_mm}, {"box_margin", cfg.box_margin},
+          {"crop_size", cfg.crop_size}, {"min_bin", cfg.min_bin},   {"units", "mm and percent"}};
+      // Per scene, for the figures (CoMD against MPJA, the MPJA histogram).
+      nlohmann::json mpja = nlohmann::json::array(), comd = nlohmann::json::array();
+      for (const SceneStats& st : scenes) {
+        mpja.push_back(st.mpja_deg);
+        comd.push_back(st.comd_mm);
+      }
+      out["scenes"] = {{"mpja_deg", mpja}, {"comd_mm", comd}};
       for (const Method& m : methods) {
         nlohmann::json j = summary_json(m.all.summary());
         j["mpja_ge_120"] = summary_json(m.wide.summary());
@@ -566,7 +304,6 @@ int main(int argc, char** argv) {
       }
       std::ofstream(cfg.json) << out.dump(2) << "\n";
     }
-    if (!cfg.plots.empty()) write_figures(cfg, methods, scenes);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fishproj_study: %s\n", e.what());
     return 1;

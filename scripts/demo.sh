@@ -12,4 +12,6 @@ cmake --build build -j "$(nproc)" --target fishproj_study fishproj_crops fishpro
 mkdir -p out
 ./build/examples/fishproj_fov
 ./build/examples/fishproj_crops --out out/crops.png
-./build/examples/fishproj_study --json out/study.json --plots out/plots "$@"
+./build/examples/fishproj_study --json out/study.json "$@"
+# The study's figures, drawn with matplotlib from its JSON.
+/usr/bin/python3 examples/python/plots.py out/study.json out/plots
