@@ -69,7 +69,8 @@ INSTANTIATE_TEST_SUITE_P(
         Malformed{"kalibr_truncated.yaml", "line 5", "truncated"},
         Malformed{"kalibr_unknown_model.yaml", "cam0.camera_model",
                   "unknown camera model 'fisheye624'"},
-        Malformed{"kalibr_unsupported_model.yaml", "cam0.camera_model", "'eucm' is not supported"},
+        Malformed{"kalibr_unsupported_model.yaml", "cam0.distortion_model",
+                  "'equidistant' with camera_model 'omni' is not supported"},
         Malformed{"basalt_missing_field.json", "value0.intrinsics[0].intrinsics.alpha", "missing"},
         Malformed{"basalt_wrong_type.json", "value0.resolution[0][0]",
                   "expected an integer, got the string \"512\""},
@@ -121,10 +122,10 @@ TEST(MalformedText, KalibrStructure) {
   expect_error(kalibr("cam0:\n  camera_model: pinhole\n  distortion_model: none\n"
                       "  intrinsics: [300, '300', 320, 240]\n  resolution: [640, 480]\n"),
                "c.yaml", "cam0.intrinsics[1]", "quoted string");
-  expect_error(kalibr("cam0:\n  camera_model: pinhole\n  distortion_model: radtan\n"
+  expect_error(kalibr("cam0:\n  camera_model: ds\n  distortion_model: radtan\n"
                       "  distortion_coeffs: [0.1, 0.01, 0, 0]\n"
-                      "  intrinsics: [300, 300, 320, 240]\n  resolution: [640, 480]\n"),
-               "c.yaml", "cam0.distortion_model", "'radtan' with camera_model 'pinhole'");
+                      "  intrinsics: [-0.2, 0.6, 300, 300, 320, 240]\n  resolution: [640, 480]\n"),
+               "c.yaml", "cam0.distortion_model", "'radtan' with camera_model 'ds'");
   expect_error(kalibr("cam0:\n  camera_model: pinhole\n  distortion_model: equidistant\n"
                       "  distortion_coeffs: [0.1, 0.01, 0]\n"
                       "  intrinsics: [300, 300, 320, 240]\n  resolution: [640, 480]\n"),
@@ -170,8 +171,9 @@ TEST(MalformedText, BasaltStructure) {
                "value0.intrinsics[0].intrinsics.k1", "not a parameter of camera type 'ds'");
   expect_error(basalt(ds + "}}]"), "b.json", "value0.resolution", "missing");
   expect_error(basalt(R"("intrinsics": [], )" + res), "b.json", "value0.intrinsics", "no camera");
-  expect_error(basalt(R"("intrinsics": [{"camera_type": "eucm", "intrinsics": {}}], )" + res),
-               "b.json", "value0.intrinsics[0].camera_type", "'eucm' is not supported");
+  expect_error(
+      basalt(R"("intrinsics": [{"camera_type": "pinhole-radtan8", "intrinsics": {}}], )" + res),
+      "b.json", "value0.intrinsics[0].camera_type", "'pinhole-radtan8' is not supported");
   expect_error(basalt(R"("intrinsics": {"camera_type": "ds"}, )" + res), "b.json",
                "value0.intrinsics", "expected an array, got object");
   expect_error(basalt(ds + "}}], " + res + R"(, "T_imu_cam": [{"px": 0, "py": 0, "pz": 0,

@@ -18,8 +18,13 @@
 #include "fishproj/camera/double_sphere.hpp"
 #include "fishproj/camera/equidistant.hpp"
 #include "fishproj/camera/equidistant_cylindrical.hpp"
+#include "fishproj/camera/extended_unified.hpp"
+#include "fishproj/camera/field_of_view.hpp"
 #include "fishproj/camera/kannala_brandt4.hpp"
+#include "fishproj/camera/omnidirectional.hpp"
 #include "fishproj/camera/pinhole.hpp"
+#include "fishproj/camera/pinhole_radtan.hpp"
+#include "fishproj/camera/unified.hpp"
 
 namespace fishproj {
 
@@ -32,8 +37,10 @@ template <class T>
 class AnyCamera {
  public:
   using Scalar = T;
-  using Variant = std::variant<Pinhole<T>, Equidistant<T>, DoubleSphere<T>, CentralCylindrical<T>,
-                               EquidistantCylindrical<T>, KannalaBrandt4<T>>;
+  using Variant =
+      std::variant<Pinhole<T>, Equidistant<T>, DoubleSphere<T>, CentralCylindrical<T>,
+                   EquidistantCylindrical<T>, KannalaBrandt4<T>, UnifiedCamera<T>,
+                   ExtendedUnifiedCamera<T>, FieldOfView<T>, PinholeRadTan<T>, Omnidirectional<T>>;
   using ParamsX = Eigen::Matrix<T, Eigen::Dynamic, 1>;
 
   /// A unit pinhole.
@@ -42,7 +49,8 @@ class AnyCamera {
   template <class Model, class = std::enable_if_t<std::is_constructible_v<Variant, Model>>>
   AnyCamera(Model model) : camera_(std::move(model)) {}  // NOLINT: implicit on purpose
 
-  /// Builds a camera from a model name ("pinhole", "equidistant", "ds", "cc", "ec", "kb4")
+  /// Builds a camera from a model name ("pinhole", "equidistant", "ds", "cc", "ec", "kb4",
+  /// "ucm", "eucm", "fov", "radtan", "omni")
   /// and its parameters in the model's storage order.
   /// \throws std::invalid_argument on an unknown name or a wrong parameter count.
   static AnyCamera from_name(std::string_view name, const ParamsX& params);

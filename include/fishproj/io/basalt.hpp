@@ -12,9 +12,11 @@
 ///   "resolution": [[512, 512]]}}
 /// \endcode
 ///
-/// camera_type `pinhole` (fx fy cx cy), `ds` (+ xi alpha) and `kb4` (+ k1 k2 k3 k4) map to the
-/// fishproj models of the same parameters; `eucm`, `ucm`, `fov`, `bal` and `pinhole-radtan8`
-/// are rejected with a FileError saying so, as is any field a camera type does not have.
+/// camera_type `pinhole` (fx fy cx cy), `ds` (+ xi alpha), `kb4` (+ k1 k2 k3 k4), `ucm`
+/// (+ alpha), `eucm` (+ alpha beta) and `fov` (+ w) map to the fishproj models of the same
+/// names and parameters; `bal` and `pinhole-radtan8` are rejected with a FileError saying so,
+/// as is any field a camera type does not have, and the fishproj models basalt lacks (`radtan`,
+/// `omni`, `cc`, `ec`) on writing.
 /// The fishproj `equidistant` model is written as `kb4` with k = 0 (exact; read back as kb4).
 /// `T_imu_cam` (optional on reading; all cameras or none) becomes
 /// CameraCalibration::T_imu_cam; the IMU fields (`calib_accel_bias`, noise, `vignette`, ...)
@@ -142,11 +144,11 @@ inline nlohmann::json parse_json(const std::string& text, const std::string& fil
 /// basalt's camera types with their field names in fishproj's parameter order.
 inline std::optional<std::pair<std::string, std::vector<std::string>>> basalt_type(
     const std::string& camera_type) {
-  if (camera_type == "pinhole" || camera_type == "ds" || camera_type == "kb4") {
-    const std::string model = camera_type == "pinhole" ? Pinhole<double>::kName
-                              : camera_type == "ds"    ? DoubleSphere<double>::kName
-                                                       : KannalaBrandt4<double>::kName;
-    return std::make_pair(model, param_names(model));
+  // basalt's type names are fishproj's model names, its field names those of param_names().
+  for (const char* model : {Pinhole<double>::kName, DoubleSphere<double>::kName,
+                            KannalaBrandt4<double>::kName, UnifiedCamera<double>::kName,
+                            ExtendedUnifiedCamera<double>::kName, FieldOfView<double>::kName}) {
+    if (camera_type == model) return std::make_pair(std::string(model), param_names(model));
   }
   return std::nullopt;
 }
@@ -157,11 +159,11 @@ inline CameraCalibration parse_basalt_camera(const JsonField& intr, const JsonFi
   const std::string type = type_field.text();
   const auto known = basalt_type(type);
   if (!known) {
-    const bool exists = type == "eucm" || type == "ucm" || type == "fov" || type == "bal" ||
-                        type == "pinhole-radtan8";
-    type_field.fail(exists
-                        ? "'" + type + "' is not supported by fishproj (it reads pinhole, ds, kb4)"
-                        : "unknown camera type '" + type + "'");
+    const bool exists = type == "bal" || type == "pinhole-radtan8";
+    type_field.fail(exists ? "'" + type +
+                                 "' is not supported by fishproj (it reads pinhole, ds, kb4, ucm, "
+                                 "eucm, fov)"
+                           : "unknown camera type '" + type + "'");
   }
   const auto& [model, names] = *known;
   const JsonField values = intr.at("intrinsics");

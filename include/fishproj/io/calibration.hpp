@@ -72,6 +72,16 @@ inline std::vector<std::string> param_names(std::string_view model) {
     names.insert(names.end(), {"xi", "alpha"});
   } else if (model == KannalaBrandt4<double>::kName) {
     names.insert(names.end(), {"k1", "k2", "k3", "k4"});
+  } else if (model == UnifiedCamera<double>::kName) {
+    names.insert(names.end(), {"alpha"});
+  } else if (model == ExtendedUnifiedCamera<double>::kName) {
+    names.insert(names.end(), {"alpha", "beta"});
+  } else if (model == FieldOfView<double>::kName) {
+    names.insert(names.end(), {"w"});
+  } else if (model == PinholeRadTan<double>::kName) {
+    names.insert(names.end(), {"k1", "k2", "p1", "p2", "k3"});
+  } else if (model == Omnidirectional<double>::kName) {
+    names.insert(names.end(), {"xi", "k1", "k2", "p1", "p2"});
   }
   return names;
 }
@@ -130,6 +140,19 @@ inline std::optional<std::pair<int, std::string>> find_bad_param(const AnyCamera
                           format_double(k_max) + "]");
       }
     }
+  }
+  const std::string_view model = camera.name();
+  if (model == UnifiedCamera<double>::kName || model == ExtendedUnifiedCamera<double>::kName) {
+    if (!(p[4] >= 0 && p[4] <= 1)) return bad(4, format_double(p[4]) + " is out of range [0, 1]");
+  }
+  if (model == ExtendedUnifiedCamera<double>::kName && !(p[5] > 0)) {
+    return bad(5, format_double(p[5]) + " is not positive");
+  }
+  if (model == FieldOfView<double>::kName && !(p[4] > 0 && p[4] < EIGEN_PI)) {
+    return bad(4, format_double(p[4]) + " is out of range (0, pi)");
+  }
+  if (model == Omnidirectional<double>::kName && !(p[4] >= 0)) {
+    return bad(4, format_double(p[4]) + " is negative");
   }
   if (!camera.params_valid()) return bad(0, "and the other parameters are invalid together");
   return std::nullopt;

@@ -13,6 +13,7 @@
 #include "fishproj/io/basalt.hpp"
 #include "fishproj/io/calibration.hpp"
 #include "fishproj/io/kalibr.hpp"
+#include "fishproj/io/opencv.hpp"
 #include "fishproj/io/opencv_fisheye.hpp"
 
 namespace fishproj::io {
@@ -26,7 +27,7 @@ inline std::string_view format_name(Format f) {
     case Format::basalt:
       return "basalt calibration JSON";
     case Format::opencv_fisheye:
-      return "OpenCV fisheye FileStorage YAML";
+      return "OpenCV FileStorage YAML";
   }
   return "?";
 }
@@ -69,7 +70,7 @@ inline std::vector<CameraCalibration> parse_calibration(
     case Format::basalt:
       return parse_basalt(text, file);
     case Format::opencv_fisheye:
-      return {parse_opencv_fisheye(text, file, size)};
+      return {parse_opencv(text, file, size)};  // fisheye, calibrateCamera or omnidir
   }
   return {};
 }

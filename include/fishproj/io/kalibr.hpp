@@ -6,23 +6,30 @@
 /// One map entry per camera, `cam0`, `cam1`, ... (consecutive from 0):
 /// \code{.yaml}
 /// cam0:
-///   camera_model: ds                       # pinhole | ds  (omni, eucm: not in fishproj)
+///   camera_model: ds                       # pinhole | ds | omni | eucm
 ///   intrinsics: [xi, alpha, fu, fv, pu, pv] # pinhole: [fu, fv, pu, pv]
-///   distortion_model: none                 # none | equidistant (with pinhole)
+///   distortion_model: none                 # none | equidistant | radtan | fov
 ///   distortion_coeffs: []                  # equidistant: [k1, k2, k3, k4]
 ///   resolution: [width, height]
 ///   T_cam_imu: [[...], [...], [...], [0, 0, 0, 1]]   # optional
 /// \endcode
 ///
-/// | Kalibr                                | fishproj                                     |
-/// |---------------------------------------|----------------------------------------------|
-/// | `pinhole` + `none`                    | `pinhole` [fx fy cx cy]                      |
-/// | `pinhole` + `equidistant` [k1..k4]    | `kb4` [fx fy cx cy k1 k2 k3 k4]              |
-/// | `ds` + `none` [xi alpha fu fv pu pv]  | `ds` [fx fy cx cy xi alpha]                  |
-/// | (written) `pinhole` + `equidistant` 0 | `equidistant` (read back as `kb4`, k = 0)    |
+/// | Kalibr                                   | fishproj                                     |
+/// |------------------------------------------|----------------------------------------------|
+/// | `pinhole` + `none`                       | `pinhole` [fx fy cx cy]                      |
+/// | `pinhole` + `equidistant` [k1..k4]       | `kb4` [fx fy cx cy k1 k2 k3 k4]              |
+/// | `pinhole` + `radtan` [k1 k2 r1 r2]       | `radtan` [fx fy cx cy k1 k2 p1 p2 k3], k3 = 0 |
+/// | `pinhole` + `fov` [w]                    | `fov` [fx fy cx cy w]                        |
+/// | `ds` + `none` [xi alpha fu fv pu pv]     | `ds` [fx fy cx cy xi alpha]                  |
+/// | `eucm` + `none` [alpha beta fu fv pu pv] | `eucm` [fx fy cx cy alpha beta]              |
+/// | `omni` + `none` [xi fu fv pu pv]         | `omni` [fx fy cx cy xi k1 k2 p1 p2], k = 0   |
+/// | `omni` + `radtan` [k1 k2 r1 r2]          | `omni` [fx fy cx cy xi k1 k2 p1 p2]          |
+/// | (written) `pinhole` + `equidistant` 0    | `equidistant` (read back as `kb4`, k = 0)    |
+/// | (written) `eucm` with beta = 1           | `ucm` (read back as `eucm`, the same numbers) |
 ///
-/// `omni`, `eucm`, and the `radtan` / `fov` distortions are rejected with a FileError saying
-/// so. `T_cam_imu` is read into CameraCalibration::T_imu_cam (inverted) when every camera has
+/// Other combinations (`omni` + `equidistant`, `ds` with a distortion, ...) are rejected with a
+/// FileError saying so, as is a `radtan` camera with k3 != 0 on writing (Kalibr's radtan has no
+/// k3). `T_cam_imu` is read into CameraCalibration::T_imu_cam (inverted) when every camera has
 /// one; `T_cn_cnm1`, `rostopic`, `cam_overlaps` and `timeshift_cam_imu` are not read. The
 /// writer writes `T_cam_imu` and the `T_cn_cnm1` that follow from it when the poses are known.
 ///
@@ -98,36 +105,73 @@ inline CameraCalibration parse_kalibr_camera(const YamlField& cam, const std::st
   std::vector<double> k;
   std::string fishproj_model;
   std::vector<int> kalibr_index;  // Kalibr position of each fishproj parameter
-  if (model == "pinhole" || model == "ds") {
-    const bool ds = model == "ds";
-    const std::vector<double> in = intr.numbers(ds ? 6 : 4);
-    const int off = ds ? 2 : 0;
-    k = {in[off], in[off + 1], in[off + 2], in[off + 3]};
-    kalibr_index = {off, off + 1, off + 2, off + 3};
-    if (ds) {
-      k.insert(k.end(), {in[0], in[1]});
-      kalibr_index.insert(kalibr_index.end(), {0, 1});
+  // Kalibr's intrinsics are [fu fv pu pv] after the model's own leading parameters (ds: xi
+  // alpha; omni: xi; eucm: alpha beta).
+  const std::size_t lead = model == "ds" || model == "eucm" ? 2 : model == "omni" ? 1 : 0;
+  const auto read_intrinsics = [&] {
+    const std::vector<double> in = intr.numbers(4 + int(lead));
+    k = {in[lead], in[lead + 1], in[lead + 2], in[lead + 3]};
+    for (std::size_t i = 0; i < 4; ++i) kalibr_index.push_back(int(lead + i));
+    for (std::size_t i = 0; i < lead; ++i) {
+      k.push_back(in[i]);
+      kalibr_index.push_back(int(i));
     }
-    const bool has_coeffs = cam.has("distortion_coeffs");
+  };
+  const auto unsupported = [&](const std::string& reads) {
+    dist_field.fail("'" + distortion + "' with camera_model '" + model +
+                    "' is not supported by fishproj (it reads " + reads + ")");
+  };
+  const bool known_distortion = distortion == "none" || distortion == "radtan" ||
+                                distortion == "equidistant" || distortion == "fov";
+  if (!known_distortion &&
+      (model == "pinhole" || model == "ds" || model == "omni" || model == "eucm")) {
+    dist_field.fail("unknown distortion model '" + distortion +
+                    "' (Kalibr has none, radtan, equidistant, fov)");
+  }
+  const std::string reads =
+      "pinhole + none | radtan | equidistant | fov, omni + none | radtan, ds + none, eucm + none";
+  const auto no_coeffs = [&] {
+    if (cam.has("distortion_coeffs")) cam.at("distortion_coeffs").numbers(0);
+  };
+  if (model == "pinhole") {
+    read_intrinsics();
     if (distortion == "none") {
-      if (has_coeffs) cam.at("distortion_coeffs").numbers(0);
-      fishproj_model = ds ? DoubleSphere<double>::kName : Pinhole<double>::kName;
-    } else if (distortion == "equidistant" && !ds) {
+      no_coeffs();
+      fishproj_model = Pinhole<double>::kName;
+    } else if (distortion == "equidistant") {
       const std::vector<double> d = cam.at("distortion_coeffs").numbers(4);
       k.insert(k.end(), d.begin(), d.end());
       fishproj_model = KannalaBrandt4<double>::kName;
-    } else if (distortion == "radtan" || distortion == "fov" || distortion == "equidistant") {
-      dist_field.fail("'" + distortion + "' with camera_model '" + model +
-                      "' is not supported by fishproj (it reads pinhole + none | equidistant, "
-                      "ds + none)");
+    } else if (distortion == "radtan") {
+      // [k1 k2 r1 r2]: OpenCV's k1 k2 p1 p2, and k3 = 0.
+      const std::vector<double> d = cam.at("distortion_coeffs").numbers(4);
+      k.insert(k.end(), d.begin(), d.end());
+      k.push_back(0.0);
+      fishproj_model = PinholeRadTan<double>::kName;
     } else {
-      dist_field.fail("unknown distortion model '" + distortion +
-                      "' (Kalibr has none, radtan, equidistant, fov)");
+      k.push_back(cam.at("distortion_coeffs").numbers(1)[0]);  // fov: [w]
+      fishproj_model = FieldOfView<double>::kName;
     }
-  } else if (model == "omni" || model == "eucm") {
-    model_field.fail("'" + model +
-                     "' is not supported: fishproj has no unified / extended unified model "
-                     "(convert the lens to ds or kb4 with Kalibr or basalt first)");
+  } else if (model == "omni") {
+    // Mei's model [xi fu fv pu pv] as it is (fu, not the UCM's fu / (1 + xi)): the numbers
+    // are written back unchanged.
+    read_intrinsics();
+    if (distortion == "none") {
+      no_coeffs();
+      k.insert(k.end(), {0.0, 0.0, 0.0, 0.0});
+    } else if (distortion == "radtan") {
+      const std::vector<double> d = cam.at("distortion_coeffs").numbers(4);
+      k.insert(k.end(), d.begin(), d.end());
+    } else {
+      unsupported(reads);
+    }
+    fishproj_model = Omnidirectional<double>::kName;
+  } else if (model == "ds" || model == "eucm") {
+    read_intrinsics();
+    if (distortion != "none") unsupported(reads);
+    no_coeffs();
+    fishproj_model =
+        model == "ds" ? DoubleSphere<double>::kName : ExtendedUnifiedCamera<double>::kName;
   } else {
     model_field.fail("unknown camera model '" + model + "' (Kalibr has pinhole, omni, eucm, ds)");
   }
@@ -140,7 +184,8 @@ inline CameraCalibration parse_kalibr_camera(const YamlField& cam, const std::st
     const std::string where =
         bad->first < int(kalibr_index.size())
             ? intr.path() + "[" + std::to_string(kalibr_index[std::size_t(bad->first)]) + "]"
-            : cam.path() + ".distortion_coeffs[" + std::to_string(bad->first - 4) + "]";
+            : cam.path() + ".distortion_coeffs[" +
+                  std::to_string(bad->first - int(kalibr_index.size())) + "]";
     throw FileError(cam.file(), where, bad->second);
   }
   const YamlField res = cam.at("resolution");
@@ -233,6 +278,32 @@ inline std::string format_kalibr(const std::vector<CameraCalibration>& cameras,
     } else if (c.model() == Equidistant<double>::kName) {
       distortion = "equidistant";
       coeffs = {0.0, 0.0, 0.0, 0.0};
+    } else if (c.model() == ExtendedUnifiedCamera<double>::kName ||
+               c.model() == UnifiedCamera<double>::kName) {
+      // A UCM is Kalibr's eucm with beta = 1: the same numbers, where omni would need
+      // fu = fx / (1 - alpha) and xi = alpha / (1 - alpha), each rounded.
+      model = "eucm";
+      const double beta = c.model() == UnifiedCamera<double>::kName ? 1.0 : p[5];
+      intrinsics = {p[4], beta, p[0], p[1], p[2], p[3]};
+    } else if (c.model() == Omnidirectional<double>::kName) {
+      model = "omni";
+      intrinsics = {p[4], p[0], p[1], p[2], p[3]};
+      if (p[5] != 0 || p[6] != 0 || p[7] != 0 || p[8] != 0) {
+        distortion = "radtan";
+        coeffs = {p[5], p[6], p[7], p[8]};
+      }
+    } else if (c.model() == FieldOfView<double>::kName) {
+      distortion = "fov";
+      coeffs = {p[4]};
+    } else if (c.model() == PinholeRadTan<double>::kName) {
+      if (p[8] != 0) {
+        throw FileError(file, label + ".distortion_coeffs",
+                        "k3 = " + detail::format_double(p[8]) +
+                            " cannot be written: Kalibr's radtan has k1 k2 r1 r2 only (write "
+                            "an OpenCV or basalt file, or calibrate with k3 fixed at 0)");
+      }
+      distortion = "radtan";
+      coeffs = {p[4], p[5], p[6], p[7]};
     } else if (c.model() != Pinhole<double>::kName) {
       throw FileError(file, label + ".camera_model",
                       "fishproj model '" + std::string(c.model()) + "' has no Kalibr equivalent");

@@ -1,6 +1,6 @@
 cam0:
-  camera_model: eucm
-  distortion_coeffs: []
-  distortion_model: none
-  intrinsics: [0.62, 1.1, 158.28, 158.27, 254.96, 256.88]
-  resolution: [512, 512]
+  camera_model: omni
+  distortion_coeffs: [0.01, 0.002, 0.0003, 0.00004]
+  distortion_model: equidistant
+  intrinsics: [1.7, 1500.0, 1490.0, 640.0, 480.0]
+  resolution: [1280, 960]

@@ -13,3 +13,4 @@ distortion_coefficients: !!opencv-matrix
    cols: 1
    dt: d
    data: [ -0.28, 0.07, 0.0002, 1.7e-05, 0.0 ]
+xi: 1.2
