@@ -1,7 +1,7 @@
 # Example programs: every examples/*.cpp becomes fishproj_<name>. They may use OpenCV, Ceres,
 # CLI11 and the io layer.
 find_package(Ceres 2.0 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn)
 find_package(CLI11 REQUIRED)
 
 file(GLOB FISHPROJ_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
@@ -15,6 +15,9 @@ foreach(src IN LISTS FISHPROJ_EXAMPLE_SOURCES)
   if(TARGET fishproj::io)
     target_link_libraries(fishproj_${name} PRIVATE fishproj::io)
   endif()
+  # The converted BlazePose models (scripts/setup_models.sh).
+  target_compile_definitions(fishproj_${name} PRIVATE
+                             FISHPROJ_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
 endforeach()
 
 # Each example runs once on its embedded default input under ctest.
@@ -28,6 +31,8 @@ if(FISHPROJ_BUILD_TESTS)
                      --to-model ds --out ${_out}/converted.json)
   set(_smoke_calibrate fishproj_calibrate --out ${_out}/calibration.json
                        --report ${_out}/calibration_report.png)
+  # The sample fisheye image, made from opencv-doc's photo.
+  set(_smoke_make_sample fishproj_make_sample --out ${_out}/sample)
   foreach(src IN LISTS FISHPROJ_EXAMPLE_SOURCES)
     get_filename_component(name ${src} NAME_WE)
     if(DEFINED _smoke_${name})
