@@ -2,7 +2,8 @@
 # core and every optional layer (the tests exercise them all).
 find_package(GTest REQUIRED)
 find_package(Ceres 2.0 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d
+             OPTIONAL_COMPONENTS ccalib)
 include(GoogleTest)
 
 file(GLOB FISHPROJ_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
@@ -16,6 +17,9 @@ foreach(src IN LISTS FISHPROJ_TEST_SOURCES)
                                         Ceres::ceres ${OpenCV_LIBS})
   if(TARGET fishproj::io)
     target_link_libraries(${name} PRIVATE fishproj::io)
+  endif()
+  if(OpenCV_ccalib_FOUND)  # cv::omnidir, from opencv-contrib
+    target_compile_definitions(${name} PRIVATE FISHPROJ_HAVE_CV_OMNIDIR=1)
   endif()
   target_compile_definitions(${name} PRIVATE
     FISHPROJ_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -70,7 +74,6 @@ if(NOT FISHPROJ_SANITIZE)
     COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python.converter PROPERTIES TIMEOUT 600
     ENVIRONMENT "FISHPROJ_MODELS_DIR=${PROJECT_SOURCE_DIR}/models;PYTHONDONTWRITEBYTECODE=1")
-endif()
 endif()
 
 # The person detectors of examples/common/detector.hpp: OpenCV's HOG is in objdetect.
