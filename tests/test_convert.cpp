@@ -249,10 +249,11 @@ TEST(Convert, CostUsesTheClosedFormJacobiansCorrectly) {
 TEST(Convert, BadInputThrows) {
   const auto ds = fishproj::examples::lens("tumvi_512_cam0").camera();
   try {
-    convert_camera(ds, 512, 512, "eucm");
+    convert_camera(ds, 512, 512, "no_such_model");
     FAIL() << "converted to an unknown model";
   } catch (const fishproj::ConversionError& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown target model 'eucm'"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("unknown target model 'no_such_model'"),
+              std::string::npos);
     EXPECT_NE(std::string(e.what()).find("'kb4'"), std::string::npos) << e.what();
   }
   EXPECT_THROW(convert_camera(ds, 1, 512, "ds"), fishproj::ConversionError);
