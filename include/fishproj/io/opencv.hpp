@@ -143,23 +143,9 @@ inline CameraCalibration parse_opencv(const std::string& text, const std::string
     throw FileError(file, where, bad->second);
   }
 
-  const bool has_w = root.has("image_width"), has_h = root.has("image_height");
-  if (has_w || has_h || !size) {
-    const long long w = root.at("image_width").integer(), h = root.at("image_height").integer();
-    detail::check_resolution(file, "image_width, image_height", w, h);
-    if (size && ((*size)[0] != w || (*size)[1] != h)) {
-      throw FileError(file, "image_width, image_height",
-                      std::to_string(w) + " x " + std::to_string(h) + " differs from the " +
-                          std::to_string((*size)[0]) + " x " + std::to_string((*size)[1]) +
-                          " given");
-    }
-    out.width = int(w);
-    out.height = int(h);
-  } else {
-    detail::check_resolution(file, "image size given", (*size)[0], (*size)[1]);
-    out.width = (*size)[0];
-    out.height = (*size)[1];
-  }
+  const ImageSize wh = detail::opencv_image_size(root, file, size);
+  out.width = wh[0];
+  out.height = wh[1];
   return out;
 }
 
