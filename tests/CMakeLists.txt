@@ -6,9 +6,15 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d
              OPTIONAL_COMPONENTS ccalib)
 include(GoogleTest)
 
+# FISHPROJ_TEST_FILTER: a regular expression on the executables' names to build only some
+# (scripts/test.sh --native builds the SIMD paths' tests alone); empty builds them all.
+set(FISHPROJ_TEST_FILTER "" CACHE STRING "Build only the test executables whose name matches")
 file(GLOB FISHPROJ_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 foreach(src IN LISTS FISHPROJ_TEST_SOURCES)
   get_filename_component(name ${src} NAME_WE)
+  if(FISHPROJ_TEST_FILTER AND NOT name MATCHES "${FISHPROJ_TEST_FILTER}")
+    continue()
+  endif()
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                              ${PROJECT_SOURCE_DIR}/examples/common)
@@ -36,6 +42,7 @@ if(TARGET test_corners)
     FISHPROJ_OPENCV_SAMPLES_DIR="${FISHPROJ_OPENCV_SAMPLES_DIR}")
 endif()
 
+if(NOT FISHPROJ_TEST_FILTER)
 # Consumer tests: a project that uses an installed fishproj through find_package, and one that
 # pulls the source tree in with add_subdirectory. Each configures, builds and runs a tiny app.
 set(_consumer_common
@@ -50,11 +57,12 @@ add_test(NAME consumer.add_subdirectory
   COMMAND ${CMAKE_COMMAND} ${_consumer_common} -DMODE=add_subdirectory
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer.find_package consumer.add_subdirectory PROPERTIES TIMEOUT 600)
+endif()
 
 # Every public header alone in a translation unit, compiled (syntax only) by g++ and clang++,
 # C++17 and C++20, with and without -march=native, with -Wall -Wextra -Wpedantic -Wshadow
-# -Wconversion -Wsign-conversion -Werror. Off by default (a few minutes of both cores); CI turns
-# it on in one build (scripts/test.sh --clang).
+# -Wconversion -Wsign-conversion -Werror. Off by default (about 3 minutes of both cores);
+# scripts/test.sh turns it on.
 option(FISHPROJ_HEADER_CHECK "Test every public header alone under a strict consumer's warnings"
        OFF)
 if(FISHPROJ_HEADER_CHECK)
@@ -69,11 +77,19 @@ endif()
 # numpy reference and OpenCV DNN, and the converter on small generated models. They need the
 # models of scripts/setup_models.sh (and fail naming it where they are missing). Not in the
 # sanitizer build: they load no code compiled here, so ASan/UBSan would check nothing.
-if(NOT FISHPROJ_SANITIZE)
+if(NOT FISHPROJ_SANITIZE AND NOT FISHPROJ_TEST_FILTER)
   add_test(NAME python.converter
     COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(python.converter PROPERTIES TIMEOUT 600
     ENVIRONMENT "FISHPROJ_MODELS_DIR=${PROJECT_SOURCE_DIR}/models;PYTHONDONTWRITEBYTECODE=1")
+endif()
+
+# The pipeline with BlazePose: the models of scripts/setup_models.sh and OpenCV DNN.
+if(TARGET test_pipeline_blazepose)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
+  target_link_libraries(test_pipeline_blazepose PRIVATE ${OpenCV_LIBS})
+  target_compile_definitions(test_pipeline_blazepose PRIVATE
+    FISHPROJ_MODEL_DIR="${PROJECT_SOURCE_DIR}/models" FISHPROJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 # The person detectors of examples/common/detector.hpp: OpenCV's HOG is in objdetect.

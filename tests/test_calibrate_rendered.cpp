@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fishproj/calib/calibrate.hpp>
 #include <random>
 #include <vector>
@@ -96,13 +97,27 @@ TEST(CalibrateRendered, DoubleSphereFromDetectedCorners) {
   EXPECT_LT(detection_error / double(views.size()), 0.1);
 
   const CalibrationResult r = calibrate<DoubleSphere>(lens.width, lens.height, views);
-  EXPECT_LT(r.rms_px, 0.15);
-  EXPECT_NEAR(r.params[0], lens.ds[0], 0.005 * lens.ds[0]);
-  EXPECT_NEAR(r.params[1], lens.ds[1], 0.005 * lens.ds[1]);
-  EXPECT_NEAR(r.params[4], lens.ds[4], 0.02);
-  EXPECT_NEAR(r.params[5], lens.ds[5], 0.02);
-  EXPECT_NEAR(r.params[2], lens.ds[2], 1.0);
-  EXPECT_NEAR(r.params[3], lens.ds[3], 1.0);
+  const double fx_rel = r.params[0] / lens.ds[0] - 1, fy_rel = r.params[1] / lens.ds[1] - 1;
+  const double dcx = r.params[2] - lens.ds[2], dcy = r.params[3] - lens.ds[3];
+  const double dxi = r.params[4] - lens.ds[4], dalpha = r.params[5] - lens.ds[5];
+  std::printf(
+      "rms %.4f px; fx %+.4f %%, fy %+.4f %%, cx %+.3f px, cy %+.3f px, xi %+.5f, "
+      "alpha %+.5f\n",
+      r.rms_px, 100 * fx_rel, 100 * fy_rel, dcx, dcy, dxi, dalpha);
+  // Measured (g++ 12 and clang 14, OpenCV 4.6): rms 0.070 px; fx +0.0007 %, fy +0.0017 %,
+  // cx +0.028 px, cy +0.014 px, xi +1.1e-4, alpha -0.6e-4. The data are the same every run (fixed
+  // seeds), so the bounds are the measured errors with room for another compiler's or OpenCV's
+  // rounding of the rendering and the detection: 0.1 px RMS (the detector's own corner error is
+  // 0.06 px), fx and fy within 0.01 %, cx and cy within 0.1 px, xi and alpha within 1e-3. A
+  // biased detector or a wrong model misses them by far: cornerSubPix with a fixed window, on a
+  // strongly curved 1920x1200 board, moved fx by 0.7 %.
+  EXPECT_LT(r.rms_px, 0.1);
+  EXPECT_LT(std::abs(fx_rel), 1e-4);
+  EXPECT_LT(std::abs(fy_rel), 1e-4);
+  EXPECT_LT(std::abs(dcx), 0.1);
+  EXPECT_LT(std::abs(dcy), 0.1);
+  EXPECT_LT(std::abs(dxi), 1e-3);
+  EXPECT_LT(std::abs(dalpha), 1e-3);
 }
 
 }  // namespace

@@ -307,7 +307,11 @@ std::vector<Eigen::Isometry3d> random_board_poses(const Camera& camera, int widt
       // The board's centre: through a random pixel, near the edge of what the image sees for an
       // oblique view, in its inner part otherwise.
       Eigen::Vector3d dir;
-      const Eigen::Vector2d centre_uv(unit(rng) * (width - 1), unit(rng) * (height - 1));
+      // One draw a statement: the order of a function's arguments is the compiler's, and the
+      // poses must be the same whichever compiled them (v is drawn first, u second).
+      const double v_draw = unit(rng);
+      const double u_draw = unit(rng);
+      const Eigen::Vector2d centre_uv(u_draw * (width - 1), v_draw * (height - 1));
       if (!camera.unproject(centre_uv, dir)) continue;
       const double theta = std::acos(std::clamp(dir.z(), -1.0, 1.0));
       if (oblique ? theta < 0.7 * reach : theta > 0.6 * reach) continue;
@@ -353,7 +357,11 @@ std::vector<Eigen::Vector2d> project_corners(const Camera& camera, const Board& 
     Eigen::Vector2d q;
     if (!camera.project(T_cam_board * p, q))
       throw std::runtime_error("project_corners: a corner does not project");
-    if (noise_px > 0.0) q += noise_px * Eigen::Vector2d(noise(rng), noise(rng));
+    if (noise_px > 0.0) {
+      const double dv = noise(rng);  // one draw a statement, v first (see random_board_poses)
+      const double du = noise(rng);
+      q += noise_px * Eigen::Vector2d(du, dv);
+    }
     uv.push_back(q);
   }
   return uv;

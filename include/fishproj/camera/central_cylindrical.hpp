@@ -123,7 +123,7 @@ bool CentralCylindrical<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::Ma
       detail::assign(d_ray_d_params, detail::d_ray_d_intrinsics(params_, m, d_ray_d_m));
   }
   return params_valid() && detail::is_finite(phi) && detail::image_norm2_in_range(h * h) &&
-         abs(phi) <= T(EIGEN_PI);
+         abs(phi) <= T(double(EIGEN_PI));
 }
 
 }  // namespace fishproj

@@ -138,7 +138,7 @@ bool Equidistant<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBas
     if (detail::wants(d_ray_d_params))
       detail::assign(d_ray_d_params, detail::d_ray_d_intrinsics(params_, m, d_ray_d_m));
   }
-  const T pi = T(EIGEN_PI);
+  const T pi = T(double(EIGEN_PI));
   return params_valid() && detail::is_finite(t) && t < pi * pi;
 }
 

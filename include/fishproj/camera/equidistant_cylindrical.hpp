@@ -122,7 +122,7 @@ bool EquidistantCylindrical<T>::unproject(const Eigen::MatrixBase<D1>& uv,
       detail::assign(d_ray_d_params, detail::d_ray_d_intrinsics(params_, m, d_ray_d_m));
   }
   return params_valid() && detail::is_finite(phi) && detail::is_finite(psi) &&
-         abs(phi) <= T(EIGEN_PI) && abs(psi) <= T(EIGEN_PI / 2);
+         abs(phi) <= T(double(EIGEN_PI)) && abs(psi) <= T(double(EIGEN_PI) / 2);
 }
 
 }  // namespace fishproj

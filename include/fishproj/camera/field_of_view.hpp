@@ -59,7 +59,7 @@ class FieldOfView {
   Params& params() { return params_; }
   /// True when fx, fy > 0, 0 < w < pi and all parameters are finite.
   bool params_valid() const {
-    return detail::intrinsics_valid(params_) && params_[4] > T(0) && params_[4] < T(EIGEN_PI);
+    return detail::intrinsics_valid(params_) && params_[4] > T(0) && params_[4] < T(double(EIGEN_PI));
   }
 
   /// Projects a 3D point to pixels; optional 2x3 and 2x5 Jacobians.
@@ -188,7 +188,7 @@ bool FieldOfView<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBas
       detail::assign(d_ray_d_params, j);
     }
   }
-  const T pi = T(EIGEN_PI);
+  const T pi = T(double(EIGEN_PI));
   return params_valid() && detail::image_norm2_in_range(rd2) && a2 < pi * pi;
 }
 

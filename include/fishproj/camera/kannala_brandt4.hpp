@@ -196,7 +196,7 @@ bool KannalaBrandt4<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::Matrix
     const T df = poly(t) + T(2) * t * poly_dt(t);  // d theta_d / d theta
     const T residual = theta * poly(t) - theta_d;
     // df > eps rather than > 0: at the fold itself d ray / d uv is infinite.
-    ok = ok && df > detail::epsilon<T>() && theta >= T(0) && theta < T(EIGEN_PI) &&
+    ok = ok && df > detail::epsilon<T>() && theta >= T(0) && theta < T(double(EIGEN_PI)) &&
          abs(residual) <= T(64) * detail::epsilon<T>() * (T(1) + theta_d);
     const T st = sin(theta), ct = cos(theta);
     const T dtheta_dtd = T(1) / df;

@@ -276,7 +276,7 @@ struct Kernel<CentralCylindrical<T>> {
       const P n3 = n * n * n, n3h = n * (n * (n * h));
       k.d_ray_d_uv(cp * n, -sp * n3h, P(T(0)), n3, -sp * n, -cp * n3h, j);
     }
-    return isfinite(phi) & image_norm2_in_range(hh) & (abs(phi) <= P(T(EIGEN_PI)));
+    return isfinite(phi) & image_norm2_in_range(hh) & (abs(phi) <= P(T(double(EIGEN_PI))));
   }
 };
 
@@ -321,8 +321,8 @@ struct Kernel<EquidistantCylindrical<T>> {
     if constexpr (kJac) {
       k.d_ray_d_uv(cp * cs, -sp * ss, P(T(0)), cs, -sp * cs, -cp * ss, j);
     }
-    return isfinite(phi) & isfinite(psi) & (abs(phi) <= P(T(EIGEN_PI))) &
-           (abs(psi) <= P(T(EIGEN_PI / 2)));
+    return isfinite(phi) & isfinite(psi) & (abs(phi) <= P(T(double(EIGEN_PI)))) &
+           (abs(psi) <= P(T(double(EIGEN_PI) / 2)));
   }
 };
 

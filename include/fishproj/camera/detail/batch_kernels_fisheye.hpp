@@ -99,7 +99,7 @@ struct Kernel<Equidistant<T>> {
       const P kxy = kk * mx * my;
       k.d_ray_d_uv(s + kk * mx * mx, kxy, kxy, s + kk * my * my, -s * mx, -s * my, j);
     }
-    const T pi = T(EIGEN_PI);
+    const T pi = T(double(EIGEN_PI));
     return isfinite(t) & (t < P(pi * pi));
   }
 };
@@ -189,7 +189,7 @@ struct Kernel<KannalaBrandt4<T>> {
     const P df = pt + T(2) * t * poly_dt(t);
     const P residual = theta * pt - theta_d;
     const Mask<T> converged = (df > P(epsilon<T>())) & (theta >= P(T(0))) &
-                              (theta < P(T(EIGEN_PI))) &
+                              (theta < P(T(double(EIGEN_PI)))) &
                               (abs(residual) <= P(residual_tol) * (T(1) + theta_d));
     P st, ct;
     sincos(theta, st, ct);
