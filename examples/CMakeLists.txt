@@ -31,8 +31,12 @@ if(FISHPROJ_BUILD_TESTS)
                      --to-model ds --out ${_out}/converted.json)
   set(_smoke_calibrate fishproj_calibrate --out ${_out}/calibration.json
                        --report ${_out}/calibration_report.png)
-  # The sample fisheye image, made from opencv-doc's photo.
+  # The sample is made from opencv-doc's photo, then the pipeline runs on it.
   set(_smoke_make_sample fishproj_make_sample --out ${_out}/sample)
+  set(_smoke_pose fishproj_pose --image ${_out}/sample/basketball_ds.png
+                  --camera ${PROJECT_SOURCE_DIR}/examples/data/sample/camera.json
+                  --boxes ${PROJECT_SOURCE_DIR}/examples/data/sample/boxes.json
+                  --out ${_out}/poses.json --overlay ${_out}/overlay.png --verbose)
   foreach(src IN LISTS FISHPROJ_EXAMPLE_SOURCES)
     get_filename_component(name ${src} NAME_WE)
     if(DEFINED _smoke_${name})
@@ -40,4 +44,29 @@ if(FISHPROJ_BUILD_TESTS)
       set_tests_properties(example.${name} PROPERTIES TIMEOUT 600)
     endif()
   endforeach()
+  set_tests_properties(example.pose PROPERTIES DEPENDS example.make_sample)
+
+  # fishproj_pose on bad input: exit status 1 and a message that says what is wrong.
+  set(_sample ${PROJECT_SOURCE_DIR}/examples/data/sample)
+  set(_pose_args --image ${_out}/sample/basketball_ds.png --camera ${_sample}/camera.json
+                 --boxes ${_sample}/boxes.json --out ${_out}/poses_bad.json)
+  function(fishproj_pose_fails name regex)
+    add_test(NAME example.pose.${name}
+             COMMAND sh -c "out=$(\"$0\" \"$@\" 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q -e '${regex}'"
+                     $<TARGET_FILE:fishproj_pose> ${_pose_args} ${ARGN})
+    set_tests_properties(example.pose.${name} PROPERTIES DEPENDS example.make_sample)
+  endfunction()
+  fishproj_pose_fails(bad_image "cannot read image" --image ${_sample}/boxes.json)
+  fishproj_pose_fails(image_size "the image is 640x480, the camera 1920x1200"
+                      --image /usr/share/doc/opencv-doc/examples/data/basketball1.png)
+  fishproj_pose_fails(bad_camera "not a calibration" --camera ${_sample}/bad/camera_unreadable.yaml)
+  fishproj_pose_fails(bad_boxes "not valid JSON" --boxes ${_sample}/bad/boxes_malformed.json)
+  fishproj_pose_fails(box_outside_image "outside the image"
+                      --boxes ${_sample}/bad/boxes_outside_image.json)
+  fishproj_pose_fails(box_outside_lens "cannot unproject"
+                      --boxes ${_sample}/bad/boxes_outside_lens.json)
+  fishproj_pose_fails(missing_model "bash scripts/setup_models.sh" --model-dir ${_out}/no_models)
+  fishproj_pose_fails(layout_mismatch "output layout does not match"
+                      --model ${PROJECT_SOURCE_DIR}/models/blazepose_lite.onnx
+                      --joint-names ${_sample}/blazepose_joint_names.txt)
 endif()

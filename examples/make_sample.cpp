@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
 #include "consistency.hpp"
 #include "crop_network.hpp"
 #include "sample.hpp"
@@ -73,25 +74,30 @@ void make_sample(const cv::Mat& rgb, const std::string& dir) {
 }
 
 void experiment(const cv::Mat& rgb, const std::string& model_dir, const std::string& variant,
-                const std::string& table_path, const std::string& picture_path) {
+                fishproj::AntiAlias anti_alias, const std::string& table_path,
+                const std::string& picture_path) {
   namespace consistency = fishproj::examples::consistency;
   fishproj::examples::BlazePoseNetwork net(model_dir, variant);
   const auto photo = fishproj::interop::view<const std::uint8_t>(rgb);
   const fishproj::PersonEstimate ref = consistency::reference(net, photo);
   const double widest = sample::widest_angle_deg();
   std::fprintf(stderr, "widest angle %.1f deg\n", widest);
+  std::printf("the reference's own 2D joints lie up to %.1f photo px outside the box\n",
+              consistency::outside_by(ref.uv_input, sample::full_view_box()));
   std::string table =
-      "| angle | MBBA | method | MPJPE (mm) | A-MPJPE (mm) | 2D (photo px) | in box |\n"
+      "| angle | MBBA | method | MPJPE (mm) | A-MPJPE (mm) | 2D (photo px) | outside box (px) |\n"
       "|---|---|---|---|---|---|---|\n";
   std::vector<consistency::Row> last;
   for (const double angle : {0.0, 30.0, 60.0, widest, 75.0}) {
     std::fprintf(stderr, "angle %.1f deg\n", angle);
-    const auto rows = consistency::run_angle(net, photo, ref, angle);
+    fishproj::PersonOptions options;
+    options.warp.anti_alias = anti_alias;
+    const auto rows = consistency::run_angle(net, photo, ref, angle, options);
     for (const auto& row : rows) {
       char line[256];
-      std::snprintf(line, sizeof line, "| %.1f°%s | %.1f° | %s | %.1f | %.1f | %.1f | %s |\n",
+      std::snprintf(line, sizeof line, "| %.1f°%s | %.1f° | %s | %.1f | %.1f | %.1f | %.1f |\n",
                     row.angle_deg, row.cut ? " (cut)" : "", row.mbba_deg, row.method.c_str(),
-                    row.mpjpe, row.a_mpjpe, row.error_2d, row.in_box ? "yes" : "no");
+                    row.mpjpe, row.a_mpjpe, row.error_2d, row.outside_px);
       table += line;
     }
     if (angle == widest) last = rows;
@@ -134,12 +140,18 @@ int main(int argc, char** argv) {
   app.add_option("--picture", picture, "experiment: PNG of the crops at the widest angle");
   app.add_option("--model-dir", model_dir, "folder of the BlazePose models")->capture_default_str();
   app.add_option("--network", network, "lite, full or heavy")->capture_default_str();
+  fishproj::AntiAlias anti_alias = fishproj::PersonOptions().warp.anti_alias;
+  app.add_option("--anti-alias", anti_alias,
+                 "experiment: the fisheye crops' anti-aliasing "
+                 "(none, supersample, pyramid; the reference is supersampled)")
+      ->transform(CLI::CheckedTransformer(fishproj::examples::anti_alias_names(), CLI::ignore_case))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     cv::setNumThreads(1);
     const cv::Mat rgb = read_photo(photo_path);
     if (run_experiment) {
-      experiment(rgb, model_dir, network, table, picture);
+      experiment(rgb, model_dir, network, anti_alias, table, picture);
     } else {
       make_sample(rgb, out_dir);
     }

@@ -1,15 +1,22 @@
 #!/usr/bin/env bash
-# Sets up, builds fishproj's examples and runs the main job on its embedded default: the
-# synthetic projection study (table on the terminal, out/study.json, figures in out/plots/) and
-# the five-model person crops of the embedded scene (out/crops.png).
+# Sets up, builds fishproj's examples and runs the main job on its embedded default: absolute 3D
+# poses with BlazePose on the sample fisheye image (made from opencv-doc's basketball1.png and the
+# committed camera and boxes of examples/data/sample/): out/poses.json and the overlay picture
+# out/overlay.png. Then the synthetic projection study (table on the terminal, out/study.json,
+# figures in out/plots/) and the five-model person crops of the embedded scene (out/crops.png).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/setup_models.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DFISHPROJ_BUILD_TESTS=OFF \
   -DFISHPROJ_BUILD_BENCHMARKS=OFF
-cmake --build build -j "$(nproc)" --target fishproj_study fishproj_crops fishproj_fov
+cmake --build build -j "$(nproc)" --target fishproj_make_sample fishproj_pose fishproj_study \
+  fishproj_crops fishproj_fov
 mkdir -p out
+./build/examples/fishproj_make_sample --out out/sample
+./build/examples/fishproj_pose --image out/sample/basketball_ds.png \
+  --camera examples/data/sample/camera.json --boxes examples/data/sample/boxes.json \
+  --out out/poses.json --overlay out/overlay.png --verbose
 ./build/examples/fishproj_fov
 ./build/examples/fishproj_crops --out out/crops.png
 ./build/examples/fishproj_study --json out/study.json "$@"

@@ -10,6 +10,7 @@
 #include <limits>
 #include <random>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "lenses.hpp"
@@ -528,6 +529,19 @@ TEST(FusedWarp, PyramidLevels) {
       fishproj::warp_crop(src.view(), crop, lens, c.view());
       EXPECT_TRUE(std::equal(a.data(), a.data() + 64 * 64 * 3, c.data()));
     }
+  }
+  // From a plain image warp_crop builds the level of the sampled part of the image only: at the
+  // image's corners and edges, and at levels 1 to 3, the crop equals the whole pyramid's.
+  o.max_pyramid_levels = pyramid.levels();
+  for (const auto& [box, side] :
+       {std::pair{Box{2, 3, 200, 180}, 32}, std::pair{Box{300, 140, 178, 158}, 24},
+        std::pair{Box{150, 40, 120, 120}, 40}, std::pair{Box{0, 0, 479, 299}, 16}}) {
+    const auto crop =
+        fishproj::make_crop_camera(lens, {480, 300}, box, Projection::kPinhole, small_crop(side));
+    Image<std::uint8_t> a(side, side, 3), b(side, side, 3);
+    fishproj::warp_crop(src.view(), crop, lens, a.view(), o);
+    fishproj::warp_crop(pyramid, crop, lens, b.view(), o);
+    EXPECT_TRUE(std::equal(a.data(), a.data() + side * side * 3, b.data())) << box.x;
   }
 }
 

@@ -7,6 +7,8 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdlib>
+#include <fishproj/warp/fused_warp.hpp>
+#include <map>
 #include <string>
 
 namespace fishproj::examples {
@@ -30,5 +32,13 @@ inline CLI::Validator finite_number(bool allow_zero) {
 inline CLI::Validator finite_non_negative() { return finite_number(true); }
 /// A finite number > 0.
 inline CLI::Validator finite_positive() { return finite_number(false); }
+
+/// The names of the crop warps' anti-aliasing modes, for CLI::CheckedTransformer.
+inline const std::map<std::string, AntiAlias>& anti_alias_names() {
+  static const std::map<std::string, AntiAlias> names{{"none", AntiAlias::kNone},
+                                                      {"supersample", AntiAlias::kSupersample},
+                                                      {"pyramid", AntiAlias::kPyramid}};
+  return names;
+}
 
 }  // namespace fishproj::examples

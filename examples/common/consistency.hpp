@@ -11,9 +11,11 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <fishproj/pose/metrics.hpp>
 #include <fishproj/pose/pipeline.hpp>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,15 +31,17 @@ struct Row {
   double mpjpe = 0, a_mpjpe = 0;  ///< mm, against the reference
   double error_2d = 0;            ///< photo pixels, against the reference's 2D joints
   bool in_box = false;            ///< every reprojected joint lies in the person's photo box
+  double outside_px = 0;          ///< how far the farthest reprojected joint lies outside it
   bool cut = false;               ///< part of the person lies off the sensor (the box is clipped)
   PersonEstimate estimate;        ///< the run (its crop, for the pictures)
 };
 
-/// The reference: the network on the photo itself, PH crop of the full-view box.
+/// The reference: the network on the photo itself, PH crop of the full-view box (supersampled).
 template <class Network>
 PersonEstimate reference(Network& net, const ImageView<const std::uint8_t>& photo) {
   PersonOptions o;
   o.projection = Projection::kPinhole;
+  o.warp.anti_alias = AntiAlias::kSupersample;  // the most careful resampling, whatever is tried
   return estimate_person(net, sample::photo_camera(), photo, sample::full_view_box(), o);
 }
 
@@ -59,6 +63,19 @@ inline bool inside(const Eigen::Matrix2Xd& uv, const Box& b) {
   return uv.allFinite() && (uv.row(0).array() >= b.x).all() &&
          (uv.row(0).array() <= b.x + b.width).all() && (uv.row(1).array() >= b.y).all() &&
          (uv.row(1).array() <= b.y + b.height).all();
+}
+
+/// How far the farthest point lies outside the box (photo pixels, 0 when all are inside;
+/// infinite where a point is not finite).
+inline double outside_by(const Eigen::Matrix2Xd& uv, const Box& b) {
+  if (!uv.allFinite()) return std::numeric_limits<double>::infinity();
+  double worst = 0;
+  for (Eigen::Index j = 0; j < uv.cols(); ++j) {
+    const double dx = std::max({b.x - uv(0, j), uv(0, j) - (b.x + b.width), 0.0});
+    const double dy = std::max({b.y - uv(1, j), uv(1, j) - (b.y + b.height), 0.0});
+    worst = std::max(worst, std::hypot(dx, dy));
+  }
+  return worst;
 }
 
 /// The rows of one angle: PH, EF, DS, CC, EC and the hybrid (options.rule).
@@ -95,6 +112,7 @@ std::vector<Row> run_angle(Network& net, const ImageView<const std::uint8_t>& ph
     const Eigen::Matrix2Xd uv = photo_pixels(back);
     row.error_2d = (uv - ref.uv_input).colwise().norm().mean();
     row.in_box = inside(uv, sample::full_view_box());
+    row.outside_px = outside_by(uv, sample::full_view_box());
     rows.push_back(std::move(row));
   }
   return rows;

@@ -46,10 +46,16 @@ struct CropPrediction {
 struct PersonOptions {
   HybridRule rule;                       ///< the projection choice when `projection` is unset
   std::optional<Projection> projection;  ///< a fixed projection instead of the hybrid rule
-  WarpOptions warp;                      ///< defaults to supersampled anti-aliasing
-  PoseOptions pose;                      ///< the solver's (ray formulation by default)
+  /// Defaults to AntiAlias::kPyramid: the crop samples the pyramid level of its zoom, built of
+  /// the part of the image it covers. On BlazePose's crops of the sample (a 2.9x zoom-out) it
+  /// was as accurate as 3x3 supersampling (consistency experiment, mean MPJPE over 4 angles and
+  /// 5 projections: 30.7 against 31.1 mm; none: 30.0) at a seventh of the time (0.59 against
+  /// 4.3 ms at -O3 -march=native; none: 0.09 ms), and unlike none it does not alias where the
+  /// image has detail finer than the crop's pixels.
+  WarpOptions warp;
+  PoseOptions pose;  ///< the solver's (ray formulation by default)
 
-  PersonOptions() { warp.anti_alias = AntiAlias::kSupersample; }
+  PersonOptions() { warp.anti_alias = AntiAlias::kPyramid; }
 };
 
 /// Wall-clock time of each stage of estimate_person(), in milliseconds.

@@ -16,6 +16,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -51,8 +52,9 @@ struct WarpOptions {
 /// SampleOptions::border outside the image and where the models are invalid.
 ///
 /// With AntiAlias::kNone the result equals remap(src, make_warp_map(crop, input, ...), dst)
-/// for the same MapOptions. AntiAlias::kPyramid builds the pyramid levels it needs from src
-/// on each call; pass an ImagePyramid to reuse them across crops.
+/// for the same MapOptions. AntiAlias::kPyramid builds the pyramid level it needs from src on
+/// each call, of the part of src the crop samples only (the result equals that of a pyramid of
+/// the whole image); pass an ImagePyramid to reuse the levels across many crops of one image.
 /// \throws std::invalid_argument for an unusable view (check_image()), a crop size < 1, a dst
 /// that is not crop-sized or whose channel count differs from src's, or bad options.
 template <class E, class T, class InputCamera>
@@ -92,20 +94,67 @@ inline int supersample_for(double scale, int max_k) {
   return std::clamp(int(std::ceil(scale - 1e-9)), 1, max_k);
 }
 
+/// The part of a width x height image that a crop samples at pyramid `level`: {x0, y0, x1, y1}
+/// (level-0 pixels, x1 and y1 exclusive), every mapped point with the taps of its bilinear
+/// sample at that level (2^(level + 1) pixels around it), x0 and y0 multiples of 2^level so that
+/// the level's pixels are those of a pyramid of the whole image.
+template <class Mapper>
+std::array<int, 4> sampled_region(const Mapper& mapper, int width, int height, int level) {
+  const int step = 1 << level, margin = 2 * step;
+  std::vector<float> x(std::size_t(mapper.width())), y(std::size_t(mapper.width()));
+  float lo_x = float(width), lo_y = float(height), hi_x = -1.0f, hi_y = -1.0f;
+  for (int v = 0; v < mapper.height(); ++v) {
+    mapper.row(v, x.data(), y.data(), nullptr);
+    for (std::size_t u = 0; u < x.size(); ++u) {
+      // Points (and the invalid marker) farther than the margin outside sample only border.
+      if (!(x[u] > -float(margin) && x[u] < float(width + margin) && y[u] > -float(margin) &&
+            y[u] < float(height + margin)))
+        continue;
+      lo_x = std::min(lo_x, x[u]);
+      hi_x = std::max(hi_x, x[u]);
+      lo_y = std::min(lo_y, y[u]);
+      hi_y = std::max(hi_y, y[u]);
+    }
+  }
+  // Nothing inside: a corner of the image stands in (every point samples the border).
+  const std::array<int, 4> corner{0, 0, std::min(width, step), std::min(height, step)};
+  if (hi_x < lo_x || hi_y < lo_y) return corner;
+  const auto down = [&](float v) {
+    return std::max(0, (int(std::floor(v)) - margin) / step * step);
+  };
+  const int x0 = down(lo_x), y0 = down(lo_y);
+  const int x1 = std::min(width, int(std::ceil(hi_x)) + margin + 1);
+  const int y1 = std::min(height, int(std::ceil(hi_y)) + margin + 1);
+  if (x1 <= x0 || y1 <= y0) return corner;
+  return {x0, y0, x1, y1};
+}
+
+/// A pyramid level to sample and where its pixel (0, 0) starts in level-0 pixels (a multiple
+/// of 2^level: the level was built from a part of the image).
+template <class E>
+struct LevelSource {
+  ImageView<const E> view;
+  int x0 = 0, y0 = 0;
+};
+
 template <class E, class Mapper>
-void fused_rows(const Mapper& mapper, const ImageView<const E>& src, int level,
+void fused_rows(const Mapper& mapper, const LevelSource<E>& source, int level,
                 const ImageView<E>& dst, const WarpOptions& options) {
   using T = typename Mapper::T;
+  const ImageView<const E>& src = source.view;
   const int width = mapper.width();
   const std::array<E, 4> border = border_elements<E>(options.sample);
   std::vector<float> x(static_cast<std::size_t>(width)), y(static_cast<std::size_t>(width));
-  // Level-l coordinates: (x + 0.5) / 2^l - 0.5; the invalid marker stays far outside.
+  // Level-l coordinates: (x + 0.5) / 2^l - 0.5, less the level image's origin (whole level
+  // pixels: the subtraction is exact, so a part's samples equal the whole pyramid's); the
+  // invalid marker stays far outside.
   const float level_scale = 1.0f / float(1 << level), level_shift = 0.5f * level_scale - 0.5f;
+  const float origin_x = float(source.x0 >> level), origin_y = float(source.y0 >> level);
   const auto to_level = [&] {
     if (level == 0) return;
     for (std::size_t u = 0; u < x.size(); ++u) {
-      x[u] = x[u] * level_scale + level_shift;
-      y[u] = y[u] * level_scale + level_shift;
+      x[u] = (x[u] * level_scale + level_shift) - origin_x;
+      y[u] = (y[u] * level_scale + level_shift) - origin_y;
     }
   };
   int k = 1;
@@ -158,12 +207,12 @@ void fused_warp(const Source& source, const CropCamera<T>& crop, const InputCame
   visit_models(crop.camera, input, [&](const auto& out_model, const auto& in_model) {
     const GridMapper mapper(out_model, R_cam_crop, in_model, crop.width, crop.height, options.map);
     if (options.anti_alias != AntiAlias::kPyramid) {
-      fused_rows(mapper, source(0), 0, dst, options);
+      fused_rows(mapper, source(0, mapper), 0, dst, options);
       return;
     }
     const int level =
         pyramid_level_for(double(mapper.scale_at_center()), options.max_pyramid_levels);
-    fused_rows(mapper, source(level), level, dst, options);
+    fused_rows(mapper, source(level, mapper), level, dst, options);
   });
 }
 
@@ -174,12 +223,15 @@ void warp_crop(const ImageView<const detail::Same<E>>& src, const CropCamera<T>&
                const InputCamera& input, const ImageView<E>& dst, const WarpOptions& options) {
   detail::check_crop_size(crop, "warp_crop");
   detail::check_warp_images(src, dst, crop.width, crop.height, "warp_crop");
-  std::vector<ImagePyramid<E>> built;  // only for kPyramid
+  std::optional<ImagePyramid<E>> built;  // only for kPyramid
   detail::fused_warp(
-      [&](int level) -> ImageView<const E> {
-        if (level == 0) return src;
-        built.emplace_back(src, level + 1);
-        return built.back().level(level);
+      [&](int level, const auto& mapper) -> detail::LevelSource<E> {
+        if (level == 0) return {src, 0, 0};
+        const std::array<int, 4> roi = detail::sampled_region(mapper, src.width, src.height, level);
+        const ImageView<const E> part(src.row(roi[1]) + std::ptrdiff_t(roi[0]) * src.channels,
+                                      roi[2] - roi[0], roi[3] - roi[1], src.channels, src.stride);
+        built.emplace(part, level + 1);
+        return {built->level(level), roi[0], roi[1]};
       },
       crop, input, dst, options);
 }
@@ -191,7 +243,11 @@ void warp_crop(const ImagePyramid<E>& pyramid, const CropCamera<T>& crop, const 
   detail::check_warp_images(pyramid.level(0), dst, crop.width, crop.height, "warp_crop");
   WarpOptions o = options;
   o.max_pyramid_levels = std::min(o.max_pyramid_levels, pyramid.levels());
-  detail::fused_warp([&](int level) { return pyramid.level(level); }, crop, input, dst, o);
+  detail::fused_warp(
+      [&](int level, const auto&) {
+        return detail::LevelSource<E>{pyramid.level(level), 0, 0};
+      },
+      crop, input, dst, o);
 }
 
 }  // namespace fishproj
