@@ -15,6 +15,13 @@ foreach(src IN LISTS FISHPROJ_TEST_SOURCES)
   if(FISHPROJ_TEST_FILTER AND NOT name MATCHES "${FISHPROJ_TEST_FILTER}")
     continue()
   endif()
+  # The BlazePose tests are not in the sanitizer build: their time goes to OpenCV DNN, which is
+  # not instrumented, the fishproj code they run (estimate_person, the warps, the solve) is
+  # checked there by test_pipeline and test_warp, and they would add the build's longest
+  # compilation (6.5 CPU minutes under ASan) to CI.
+  if(FISHPROJ_SANITIZE AND name STREQUAL "test_pipeline_blazepose")
+    continue()
+  endif()
   add_executable(${name} ${src})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                              ${PROJECT_SOURCE_DIR}/examples/common)

@@ -59,7 +59,8 @@ class FieldOfView {
   Params& params() { return params_; }
   /// True when fx, fy > 0, 0 < w < pi and all parameters are finite.
   bool params_valid() const {
-    return detail::intrinsics_valid(params_) && params_[4] > T(0) && params_[4] < T(double(EIGEN_PI));
+    return detail::intrinsics_valid(params_) && params_[4] > T(0) &&
+           params_[4] < T(double(EIGEN_PI));
   }
 
   /// Projects a 3D point to pixels; optional 2x3 and 2x5 Jacobians.
