@@ -205,7 +205,9 @@ void fused_warp(const Source& source, const CropCamera<T>& crop, const InputCame
   }
   const Eigen::Matrix<T, 3, 3> R_cam_crop = crop.R_crop_cam.transpose();
   visit_models(crop.camera, input, [&](const auto& out_model, const auto& in_model) {
-    const GridMapper mapper(out_model, R_cam_crop, in_model, crop.width, crop.height, options.map);
+    const GridMapper grid(out_model, R_cam_crop, in_model, crop.width, crop.height, options.map);
+    // From here on nothing depends on the models: compiled once, not once per model pair.
+    const GridCore<T>& mapper = grid;
     if (options.anti_alias != AntiAlias::kPyramid) {
       fused_rows(mapper, source(0, mapper), 0, dst, options);
       return;

@@ -53,19 +53,20 @@ inline constexpr double kPinholeRaysMinScale = 3.0;
 
 namespace detail {
 
-/// \brief Crop -> input mapping of a `width` x `height` crop for one (output model, input
-/// model) pair, fixed at compile time so that the per-pixel loop has no dispatch.
+/// \brief Crop -> input mapping of a `width` x `height` crop: the grid, its patches and the
+/// rows, for any model pair. The models enter through map_points() only (GridMapper), so that
+/// everything here, and the samplers that take a GridCore, is compiled once per scalar type and
+/// not once per (crop model, input model) pair (121 of them for two AnyCameras).
 ///
 /// Grid nodes sit at crop columns 0, tile, 2 tile, ..., width - 1 (and likewise for rows).
 /// row() returns the mapping of one crop row, at an optional sub-pixel offset (for
 /// supersampling); points beyond the outermost nodes are extrapolated from the edge tile.
-template <class Out, class In>
-class GridMapper {
+template <class TScalar>
+class GridCore {
  public:
-  using T = typename Out::Scalar;
+  using T = TScalar;
 
-  GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop, const In& in, int width,
-             int height, const MapOptions& options);
+  virtual ~GridCore() = default;
 
   int width() const { return width_; }
   int height() const { return height_; }
@@ -93,15 +94,34 @@ class GridMapper {
   /// 0 when the mapping is invalid there.
   T scale_at_center() const;
 
+ protected:
+  GridCore(const Eigen::Matrix<T, 3, 3>& R_cam_crop, int width, int height, bool exact)
+      : R_cam_crop_(R_cam_crop), width_(width), height_(height), exact_(exact) {}
+  GridCore(const GridCore&) = default;
+  GridCore& operator=(const GridCore&) = default;
+
+  /// The exact mapping of n crop points through the pair's models: map_exact() (T or float
+  /// coordinates; jacobian and scratch may be null).
+  virtual void map_points(int n, const T* u, const T* v, T* x, T* y, std::uint8_t* valid,
+                          T* jacobian, MapExactScratch<T>* scratch) const = 0;
+  virtual void map_points(int n, const T* u, const T* v, float* x, float* y, std::uint8_t* valid,
+                          T* jacobian, MapExactScratch<T>* scratch) const = 0;
+
+  /// Maps the crop by rows of rays (a pinhole crop `pinhole` = [fx fy cx cy] of the DS input
+  /// `ds` = [fx fy cx cy xi alpha] with its projection bound), with no grid.
+  void use_rays(const T* pinhole, const T* ds, T ds_bound);
+  /// Builds the grid (called once by the derived class's constructor: it maps points).
+  void build_grid(const MapOptions& options);
+
+  Eigen::Matrix<T, 3, 3> R_cam_crop_;
+
  private:
   /// Per node: value, d/du, d/dv, d2/dudv of x and of y (input pixels, crop pixel units).
   struct Node {
     T f[2], fu[2], fv[2], fuv[2];
   };
-  static constexpr bool kRayPair =
-      std::is_same_v<Out, Pinhole<T>> && std::is_same_v<In, DoubleSphere<T>>;
   static std::vector<int> node_positions(int size, int step);
-  /// Fills ray_row_ for crop row vv at column offset du (kRayPair only).
+  /// Fills ray_row_ for crop row vv at column offset du (rows of rays only).
   void ray_row(T vv, T du) const;
   void exact_span(int u0, int u1, T v, T du, float* x, float* y, std::uint8_t* valid) const;
   /// Evaluates the grid at this step and checks its tiles; false when a tile with valid
@@ -127,12 +147,10 @@ class GridMapper {
   std::size_t node(int i, int j) const { return std::size_t(j) * nodes_u_.size() + i; }
   std::size_t tile(int i, int j) const { return std::size_t(j) * (nodes_u_.size() - 1) + i; }
 
-  Out out_;
-  In in_;
-  Eigen::Matrix<T, 3, 3> R_cam_crop_;
   int width_, height_;
   bool exact_;
-  bool rays_ = false;  ///< rows of rays (kRayPair), no grid
+  bool rays_ = false;      ///< rows of rays, no grid
+  T ray_pinhole_[4] = {};  ///< rows of rays: the pinhole crop's fx, fy, cx, cy
   mutable DsRayRow ray_row_;
   std::vector<int> nodes_u_, nodes_v_;
   std::vector<Node> nodes_;
@@ -167,6 +185,30 @@ class GridMapper {
   mutable Scratch scratch_;
 };
 
+/// \brief The GridCore of one (output model, input model) pair, fixed at compile time: the
+/// exact mapping, map_exact() with these models, is all it adds.
+template <class Out, class In>
+class GridMapper final : public GridCore<typename Out::Scalar> {
+ public:
+  using T = typename Out::Scalar;
+
+  GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop, const In& in, int width,
+             int height, const MapOptions& options);
+
+ private:
+  void map_points(int n, const T* u, const T* v, T* x, T* y, std::uint8_t* valid, T* jacobian,
+                  MapExactScratch<T>* scratch) const override {
+    map_exact(out_, this->R_cam_crop_, in_, n, u, v, x, y, valid, jacobian, scratch);
+  }
+  void map_points(int n, const T* u, const T* v, float* x, float* y, std::uint8_t* valid,
+                  T* jacobian, MapExactScratch<T>* scratch) const override {
+    map_exact(out_, this->R_cam_crop_, in_, n, u, v, x, y, valid, jacobian, scratch);
+  }
+
+  Out out_;
+  In in_;
+};
+
 /// Power-basis coefficients c0 + c1 x + c2 x^2 + c3 x^3 of the cubic with values f0, f1 and
 /// derivatives d0, d1 at x = 0 and x = h, given r = 1 / h (linear in f0, f1, d0, d1).
 template <class T>
@@ -177,8 +219,8 @@ std::array<T, 4> hermite_power(T f0, T f1, T d0, T d1, T r) {
 
 // ---------------------------------------------------------------------------------------------
 
-template <class Out, class In>
-std::vector<int> GridMapper<Out, In>::node_positions(int size, int step) {
+template <class TScalar>
+std::vector<int> GridCore<TScalar>::node_positions(int size, int step) {
   std::vector<int> nodes;
   nodes.reserve(std::size_t(std::max(size, 0) / step + 2));
   for (int p = 0; p < size - 1; p += step) nodes.push_back(p);
@@ -189,27 +231,32 @@ std::vector<int> GridMapper<Out, In>::node_positions(int size, int step) {
 template <class Out, class In>
 GridMapper<Out, In>::GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop,
                                 const In& in, int width, int height, const MapOptions& options)
-    : out_(out),
-      in_(in),
-      R_cam_crop_(R_cam_crop),
-      width_(width),
-      height_(height),
-      exact_(options.mode == MapMode::kExact) {
-  if constexpr (kRayPair) {
-    if (!exact_ && out_.params_valid() && in_.params_valid() &&
-        double(scale_at_center()) >= kPinholeRaysMinScale) {
-      rays_ = true;
-      const auto& k = in_.params();
-      ray_row_.fx = float(k[0]);
-      ray_row_.fy = float(k[1]);
-      ray_row_.cx = float(k[2]);
-      ray_row_.cy = float(k[3]);
-      ray_row_.xi = float(k[4]);
-      ray_row_.alpha = float(k[5]);
-      ray_row_.bound = float(in_.projection_bound());
+    : GridCore<T>(R_cam_crop, width, height, options.mode == MapMode::kExact), out_(out), in_(in) {
+  if constexpr (std::is_same_v<Out, Pinhole<T>> && std::is_same_v<In, DoubleSphere<T>>) {
+    if (options.mode != MapMode::kExact && out_.params_valid() && in_.params_valid() &&
+        double(this->scale_at_center()) >= kPinholeRaysMinScale) {
+      this->use_rays(out_.params().data(), in_.params().data(), in_.projection_bound());
       return;
     }
   }
+  this->build_grid(options);
+}
+
+template <class TScalar>
+void GridCore<TScalar>::use_rays(const T* pinhole, const T* ds, T ds_bound) {
+  rays_ = true;
+  std::copy(pinhole, pinhole + 4, ray_pinhole_);
+  ray_row_.fx = float(ds[0]);
+  ray_row_.fy = float(ds[1]);
+  ray_row_.cx = float(ds[2]);
+  ray_row_.cy = float(ds[3]);
+  ray_row_.xi = float(ds[4]);
+  ray_row_.alpha = float(ds[5]);
+  ray_row_.bound = float(ds_bound);
+}
+
+template <class TScalar>
+void GridCore<TScalar>::build_grid(const MapOptions& options) {
   // Halve the step until every tile with valid corners passes its check (or the step is
   // kMinStep): the patch error falls with the fourth power of the step.
   constexpr int kMinStep = 8;
@@ -228,33 +275,29 @@ GridMapper<Out, In>::GridMapper(const Out& out, const Eigen::Matrix<T, 3, 3>& R_
   group_tables();
 }
 
-template <class Out, class In>
-void GridMapper<Out, In>::ray_row(T vv, T du) const {
-  if constexpr (kRayPair) {
-    // The pinhole's unprojection of (u + du, vv) before normalising, ((u + du - cx) / fx,
-    // (vv - cy) / fy, 1), rotated: a + u b.
-    const auto& k = out_.params();
-    const Eigen::Matrix<T, 3, 1> a =
-        R_cam_crop_ * Eigen::Matrix<T, 3, 1>((du - k[2]) / k[0], (vv - k[3]) / k[1], T(1));
-    const Eigen::Matrix<T, 3, 1> b = R_cam_crop_.col(0) / k[0];
-    for (int c = 0; c < 3; ++c) {
-      ray_row_.a[c] = float(a[c]);
-      ray_row_.b[c] = float(b[c]);
-    }
-  } else {
-    (void)vv, (void)du;
+template <class TScalar>
+void GridCore<TScalar>::ray_row(T vv, T du) const {
+  // The pinhole's unprojection of (u + du, vv) before normalising, ((u + du - cx) / fx,
+  // (vv - cy) / fy, 1), rotated: a + u b.
+  const T* k = ray_pinhole_;
+  const Eigen::Matrix<T, 3, 1> a =
+      R_cam_crop_ * Eigen::Matrix<T, 3, 1>((du - k[2]) / k[0], (vv - k[3]) / k[1], T(1));
+  const Eigen::Matrix<T, 3, 1> b = R_cam_crop_.col(0) / k[0];
+  for (int c = 0; c < 3; ++c) {
+    ray_row_.a[c] = float(a[c]);
+    ray_row_.b[c] = float(b[c]);
   }
 }
 
-template <class Out, class In>
-const DsRayRow* GridMapper<Out, In>::row_rays(int v) const {
+template <class TScalar>
+const DsRayRow* GridCore<TScalar>::row_rays(int v) const {
   if (!rays_) return nullptr;
   ray_row(T(v), T(0));
   return &ray_row_;
 }
 
-template <class Out, class In>
-void GridMapper<Out, In>::group_tables() {
+template <class TScalar>
+void GridCore<TScalar>::group_tables() {
   const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
   row_smooth_.assign(std::size_t(nv - 1), 0);
   row_tile_.resize(std::size_t(std::max(height_, 0)));
@@ -288,8 +331,8 @@ void GridMapper<Out, In>::group_tables() {
   }
 }
 
-template <class Out, class In>
-bool GridMapper<Out, In>::build(int step, double max_error_px, bool last) {
+template <class TScalar>
+bool GridCore<TScalar>::build(int step, double max_error_px, bool last) {
   // The nodes this grid shares with the previous (coarser) one are kept, not mapped again.
   const std::vector<int> old_u = std::move(nodes_u_), old_v = std::move(nodes_v_);
   const std::vector<Node> old_nodes = std::move(nodes_);
@@ -339,8 +382,8 @@ bool GridMapper<Out, In>::build(int step, double max_error_px, bool last) {
   sc.y.resize(m + 1);
   sc.jacobian.resize(4 * m + 4);
   sc.ok.resize(m + 1);
-  map_exact(out_, R_cam_crop_, in_, int(m), sc.u.data(), sc.v.data(), sc.x.data(), sc.y.data(),
-            sc.ok.data(), sc.jacobian.data(), &sc.map);
+  map_points(int(m), sc.u.data(), sc.v.data(), sc.x.data(), sc.y.data(), sc.ok.data(),
+             sc.jacobian.data(), &sc.map);
   for (std::size_t q = 0; q < m; ++q) {
     Node& nd = nodes_[sc.todo[q]];
     nd.f[0] = sc.x[q];
@@ -355,8 +398,8 @@ bool GridMapper<Out, In>::build(int step, double max_error_px, bool last) {
   return check_tiles(max_error_px, last);
 }
 
-template <class Out, class In>
-void GridMapper<Out, In>::tile_row_poly(int j) const {
+template <class TScalar>
+void GridCore<TScalar>::tile_row_poly(int j) const {
   if (poly_row_ == j) return;
   poly_row_ = j;
   const std::size_t nu = nodes_u_.size(), tiles = tiles_u_;
@@ -399,8 +442,8 @@ void GridMapper<Out, In>::tile_row_poly(int j) const {
   }
 }
 
-template <class Out, class In>
-void GridMapper<Out, In>::cross_derivatives() {
+template <class TScalar>
+void GridCore<TScalar>::cross_derivatives() {
   // d2/dudv from differences of the exact first derivatives: the mean of d(fu)/dv and
   // d(fv)/du, each central inside the grid and one-sided at its edges (0 where a neighbour is
   // invalid: such a node's tiles are mapped exactly anyway). Both coordinates and both
@@ -433,8 +476,8 @@ void GridMapper<Out, In>::cross_derivatives() {
   }
 }
 
-template <class Out, class In>
-void GridMapper<Out, In>::centre(int i, int j, T& x, T& y) const {
+template <class TScalar>
+void GridCore<TScalar>::centre(int i, int j, T& x, T& y) const {
   // The bicubic Hermite patch at s = t = 1/2, where the basis is h0 = h1 = 1/2 (values) and
   // g0 = -g1 = 1/8 (derivatives, times the tile's side).
   const T hu = T(nodes_u_[std::size_t(i) + 1] - nodes_u_[std::size_t(i)]);
@@ -457,8 +500,8 @@ void GridMapper<Out, In>::centre(int i, int j, T& x, T& y) const {
   y = r[1];
 }
 
-template <class Out, class In>
-bool GridMapper<Out, In>::check_candidates(std::size_t first, std::size_t last, T limit2) {
+template <class TScalar>
+bool GridCore<TScalar>::check_candidates(std::size_t first, std::size_t last, T limit2) {
   Scratch& sc = scratch_;
   const std::size_t n = last - first;
   sc.u.resize(n + 1);
@@ -471,8 +514,8 @@ bool GridMapper<Out, In>::check_candidates(std::size_t first, std::size_t last, 
     sc.u[k] = T(nodes_u_[i] + nodes_u_[i + 1]) / T(2);
     sc.v[k] = T(nodes_v_[j] + nodes_v_[j + 1]) / T(2);
   }
-  map_exact(out_, R_cam_crop_, in_, int(n), sc.u.data(), sc.v.data(), sc.x.data(), sc.y.data(),
-            sc.ok.data(), static_cast<T*>(nullptr), &sc.map);
+  map_points(int(n), sc.u.data(), sc.v.data(), sc.x.data(), sc.y.data(), sc.ok.data(),
+             static_cast<T*>(nullptr), &sc.map);
   bool all_pass = true;
   for (std::size_t k = 0; k < n; ++k) {
     const int i = sc.ti[first + k], j = sc.tj[first + k];
@@ -486,8 +529,8 @@ bool GridMapper<Out, In>::check_candidates(std::size_t first, std::size_t last, 
   return all_pass;
 }
 
-template <class Out, class In>
-bool GridMapper<Out, In>::check_tiles(double max_error_px, bool last) {
+template <class TScalar>
+bool GridCore<TScalar>::check_tiles(double max_error_px, bool last) {
   const int nu = int(nodes_u_.size()), nv = int(nodes_v_.size());
   // The tiles with valid corners, each checked at its centre. A grid that may still be
   // refined has its corner tiles and the middle one (where the mapping bends most, or at the
@@ -521,30 +564,30 @@ bool GridMapper<Out, In>::check_tiles(double max_error_px, bool last) {
   return check_candidates(probes, sc.ti.size(), limit2);
 }
 
-template <class Out, class In>
-double GridMapper<Out, In>::interpolated_share() const {
+template <class TScalar>
+double GridCore<TScalar>::interpolated_share() const {
   std::size_t n = 0;
   for (std::uint8_t s : tile_smooth_) n += s;
   return tile_smooth_.empty() ? 0.0 : double(n) / double(tile_smooth_.size());
 }
 
-template <class Out, class In>
-void GridMapper<Out, In>::exact_span(int u0, int u1, T v, T du, float* x, float* y,
-                                     std::uint8_t* valid) const {
+template <class TScalar>
+void GridCore<TScalar>::exact_span(int u0, int u1, T v, T du, float* x, float* y,
+                                   std::uint8_t* valid) const {
   const std::size_t n = std::size_t(u1 - u0);
   Scratch& sc = scratch_;
   sc.u.resize(n);
   sc.v.assign(n, v);
   sc.ok.resize(n);
   for (std::size_t k = 0; k < n; ++k) sc.u[k] = T(u0 + int(k)) + du;
-  map_exact(out_, R_cam_crop_, in_, int(n), sc.u.data(), sc.v.data(), x + u0, y + u0, sc.ok.data(),
-            static_cast<T*>(nullptr), &sc.map);
+  map_points(int(n), sc.u.data(), sc.v.data(), x + u0, y + u0, sc.ok.data(),
+             static_cast<T*>(nullptr), &sc.map);
   if (valid != nullptr) std::copy(sc.ok.begin(), sc.ok.end(), valid + u0);
 }
 
-template <class Out, class In>
-void GridMapper<Out, In>::row(int v, float* __restrict x, float* __restrict y, std::uint8_t* valid,
-                              T du, T dv) const {
+template <class TScalar>
+void GridCore<TScalar>::row(int v, float* __restrict x, float* __restrict y, std::uint8_t* valid,
+                            T du, T dv) const {
   const T vv = T(v) + dv;
   if (exact_) {
     exact_span(0, width_, vv, du, x, y, valid);
@@ -569,8 +612,8 @@ void GridMapper<Out, In>::row(int v, float* __restrict x, float* __restrict y, s
   }
 }
 
-template <class Out, class In>
-int GridMapper<Out, In>::tile_row_of(T vv) const {
+template <class TScalar>
+int GridCore<TScalar>::tile_row_of(T vv) const {
   const int nv = int(nodes_v_.size());
   const int j =
       int(std::upper_bound(nodes_v_.begin(), nodes_v_.end(), int(std::floor(double(vv)))) -
@@ -579,16 +622,16 @@ int GridMapper<Out, In>::tile_row_of(T vv) const {
   return std::clamp(j, 0, nv - 2);
 }
 
-template <class Out, class In>
-void GridMapper<Out, In>::row_coefficients(int j, T vv) const {
+template <class TScalar>
+void GridCore<TScalar>::row_coefficients(int j, T vv) const {
   // Each tile's cubic in k along this row: its coefficients are cubics in t (Horner, every
   // tile at once).
   tile_row_poly(j);
   tile_cubics_at(poly_.data(), tiles_u_, float(vv - T(nodes_v_[j])), row_poly_.data());
 }
 
-template <class Out, class In>
-RowCubics GridMapper<Out, In>::row_cubics(int v) const {
+template <class TScalar>
+RowCubics GridCore<TScalar>::row_cubics(int v) const {
   if (group_tile_.empty()) return {};
   const int j = v >= 0 && v < height_ ? row_tile_[std::size_t(v)] : tile_row_of(T(v));
   if (!row_smooth_[std::size_t(j)]) return {};
@@ -596,15 +639,15 @@ RowCubics GridMapper<Out, In>::row_cubics(int v) const {
   return {row_poly_.data(), tiles_u_, group_tile_.data(), nodes_u_.data()};
 }
 
-template <class Out, class In>
-typename GridMapper<Out, In>::T GridMapper<Out, In>::scale_at_center() const {
+template <class TScalar>
+typename GridCore<TScalar>::T GridCore<TScalar>::scale_at_center() const {
   using std::abs;
   using std::sqrt;
   const T u = T(width_ - 1) / T(2), v = T(height_ - 1) / T(2);
   T x, y;
   std::uint8_t ok;
   T jacobian[4];
-  map_exact(out_, R_cam_crop_, in_, 1, &u, &v, &x, &y, &ok, jacobian);
+  map_points(1, &u, &v, &x, &y, &ok, jacobian, nullptr);
   return ok ? sqrt(abs(jacobian[0] * jacobian[3] - jacobian[1] * jacobian[2])) : T(0);
 }
 
