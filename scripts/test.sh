@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sets up, builds fishproj (warnings as errors) and runs the whole test suite.
-#   bash scripts/test.sh             # build/ : g++, Release, every test, and every public header
-#                                    # alone under a strict consumer's warnings (g++ and clang++)
+#   bash scripts/test.sh             # build/ : g++, Release, every test, the Python module and its
+#                                    # pytest tests, and every public header alone under a strict
+#                                    # consumer's warnings (g++ and clang++)
 #   bash scripts/test.sh --sanitize  # build-asan/ : clang++, AddressSanitizer +
 #                                    # UndefinedBehaviorSanitizer, every test
 #   bash scripts/test.sh --native    # build-native/ : g++ -march=native, the tests of the batch
@@ -16,7 +17,7 @@ build=build
 common=(-DFISHPROJ_WERROR=ON -DFISHPROJ_BUILD_TESTS=ON -DFISHPROJ_TEST_FILTER=)
 args=(-DCMAKE_CXX_COMPILER=g++ -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS=
       -DFISHPROJ_BUILD_EXAMPLES=ON -DFISHPROJ_BUILD_BENCHMARKS=ON -DFISHPROJ_SANITIZE=OFF
-      -DFISHPROJ_HEADER_CHECK=ON)
+      -DFISHPROJ_HEADER_CHECK=ON -DFISHPROJ_BUILD_PYTHON=ON)
 case "${1:-}" in
   "") ;;
   --sanitize)
@@ -26,7 +27,7 @@ case "${1:-}" in
     build=build-asan
     args=(-DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE= "-DCMAKE_CXX_FLAGS=-O1"
           -DFISHPROJ_SANITIZE=ON -DFISHPROJ_BUILD_BENCHMARKS=OFF -DFISHPROJ_BUILD_EXAMPLES=OFF
-          -DFISHPROJ_HEADER_CHECK=OFF)
+          -DFISHPROJ_HEADER_CHECK=OFF -DFISHPROJ_BUILD_PYTHON=OFF)
     export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1
     export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
     ;;
@@ -48,7 +49,7 @@ case "${1:-}" in
           "-DCMAKE_CXX_FLAGS=-march=native -ffp-contract=off -Wno-error=maybe-uninitialized"
           "-DFISHPROJ_TEST_FILTER=^test_(batch|warp|warp_opencv|camera_extreme)$"
           -DFISHPROJ_BUILD_EXAMPLES=OFF -DFISHPROJ_BUILD_BENCHMARKS=OFF -DFISHPROJ_SANITIZE=OFF
-          -DFISHPROJ_HEADER_CHECK=OFF)
+          -DFISHPROJ_HEADER_CHECK=OFF -DFISHPROJ_BUILD_PYTHON=OFF)
     ;;
   *) echo "usage: bash scripts/test.sh [--sanitize | --native]" >&2; exit 2 ;;
 esac

@@ -33,6 +33,20 @@ PERSON = np.array([
     [190, -190, 0], [200, 60, 0], [-170, -450, 0], [-190, -190, 0], [-200, 60, 0]], float)
 
 
+def fit_to_lens(lens, box):
+    """The box shrunk about its centre (by 5 % a step) until the lens unprojects its corners and
+    side midpoints, as fishproj_study does: a box with a margin may reach beyond the lens's field
+    of view near the rim. None when 60 steps do not get it there."""
+    x, y, w, h = box
+    for _ in range(60):
+        pts = np.array([[x + a * w, y + b * h] for a in (0, 0.5, 1) for b in (0, 0.5, 1)
+                        if (a, b) != (0.5, 0.5)])
+        if lens.unproject(pts)[1].all():
+            return (x, y, w, h)
+        x, y, w, h = x + 0.025 * w, y + 0.025 * h, 0.95 * w, 0.95 * h
+    return None
+
+
 def scene(index, noise_px=5.0, noise_mm=50.0):
     """One scene's per-projection mean errors (mm) and PCK150 (percent); None when the person is
     not fully in the lens's view."""
@@ -55,7 +69,10 @@ def scene(index, noise_px=5.0, noise_mm=50.0):
         return None
     lo, hi = uv.min(axis=0), uv.max(axis=0)
     m = 0.15 * (hi - lo)
-    box = (lo[0] - m[0], lo[1] - m[1], hi[0] - lo[0] + 2 * m[0], hi[1] - lo[1] + 2 * m[1])
+    box = fit_to_lens(lens, (lo[0] - m[0], lo[1] - m[1], hi[0] - lo[0] + 2 * m[0],
+                             hi[1] - lo[1] + 2 * m[1]))
+    if box is None:
+        return None
     noise_uv = rng.normal(0, noise_px, (17, 2))
     noise_3d = rng.normal(0, noise_mm, (17, 3))
     out = {"index": index, "mpja_deg": float(np.degrees(fishproj.mpja(joints))),

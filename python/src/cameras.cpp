@@ -144,6 +144,11 @@ using DoubleSphereCamera = ModelCamera<DoubleSphere<double>>;
 using CentralCylindricalCamera = ModelCamera<CentralCylindrical<double>>;
 using EquidistantCylindricalCamera = ModelCamera<EquidistantCylindrical<double>>;
 using KannalaBrandt4Camera = ModelCamera<KannalaBrandt4<double>>;
+using UnifiedCameraCamera = ModelCamera<UnifiedCamera<double>>;
+using ExtendedUnifiedCameraCamera = ModelCamera<ExtendedUnifiedCamera<double>>;
+using FieldOfViewCamera = ModelCamera<FieldOfView<double>>;
+using PinholeRadTanCamera = ModelCamera<PinholeRadTan<double>>;
+using OmnidirectionalCamera = ModelCamera<Omnidirectional<double>>;
 
 std::unique_ptr<Camera> make_camera(const AnyCamera<double>& camera) {
   const std::string_view name = camera.name();
@@ -157,6 +162,15 @@ std::unique_ptr<Camera> make_camera(const AnyCamera<double>& camera) {
     return std::make_unique<EquidistantCylindricalCamera>(camera);
   }
   if (name == KannalaBrandt4<double>::kName) return std::make_unique<KannalaBrandt4Camera>(camera);
+  if (name == UnifiedCamera<double>::kName) return std::make_unique<UnifiedCameraCamera>(camera);
+  if (name == ExtendedUnifiedCamera<double>::kName) {
+    return std::make_unique<ExtendedUnifiedCameraCamera>(camera);
+  }
+  if (name == FieldOfView<double>::kName) return std::make_unique<FieldOfViewCamera>(camera);
+  if (name == PinholeRadTan<double>::kName) return std::make_unique<PinholeRadTanCamera>(camera);
+  if (name == Omnidirectional<double>::kName) {
+    return std::make_unique<OmnidirectionalCamera>(camera);
+  }
   return std::make_unique<Camera>(camera);
 }
 
@@ -360,6 +374,20 @@ KannalaBrandt4) derive from Camera.)");
   bind_model<KannalaBrandt4<double>>(
       m, camera, "KannalaBrandt4",
       "Kannala-Brandt (OpenCV fisheye), params [fx fy cx cy k1 k2 k3 k4].");
+  bind_model<UnifiedCamera<double>>(m, camera, "UnifiedCamera",
+                                    "Unified camera model (UCM), params [fx fy cx cy alpha].");
+  bind_model<ExtendedUnifiedCamera<double>>(
+      m, camera, "ExtendedUnifiedCamera",
+      "Extended unified camera model (EUCM), params [fx fy cx cy alpha beta].");
+  bind_model<FieldOfView<double>>(m, camera, "FieldOfView",
+                                  "Field-of-view model (FOV), params [fx fy cx cy w].");
+  bind_model<PinholeRadTan<double>>(
+      m, camera, "PinholeRadTan",
+      "Pinhole with OpenCV's radial-tangential distortion, params [fx fy cx cy k1 k2 p1 p2 k3].");
+  bind_model<Omnidirectional<double>>(
+      m, camera, "Omnidirectional",
+      "Mei's omnidirectional model (Kalibr omni-radtan, cv::omnidir), params "
+      "[fx fy cx cy xi k1 k2 p1 p2].");
 
   m.def(
       "camera",
@@ -368,7 +396,7 @@ KannalaBrandt4) derive from Camera.)");
       },
       py::arg("name"), py::arg("params"),
       R"(A camera by model name: "pinhole" (or "ph"), "equidistant" (or "ef"), "ds", "cc", "ec",
-"kb4", with its parameters in storage order. Raises ValueError for an unknown name, a wrong
+"kb4", "ucm", "eucm", "fov", "radtan", "omni", with its parameters in storage order. Raises ValueError for an unknown name, a wrong
 parameter count, or parameters that are not finite or outside the model's domain.)");
   m.def("_cpp_project_seconds", &cpp_project_seconds, py::arg("camera"), py::arg("points"),
         py::arg("repeats") = 5,

@@ -65,7 +65,7 @@ def test_convert():
     np.testing.assert_allclose(fit["camera"].params[4:], 0, atol=1e-6)
     assert fit["bands"] and fit["samples"] > 0
     with pytest.raises(fishproj.ConversionError, match="unknown target model"):
-        fishproj.convert(ef, 640, 480, "omni")
+        fishproj.convert(ef, 640, 480, "mei")
     with pytest.raises(fishproj.ConversionError):
         fishproj.convert(ef, 640, 480, "ds", max_angle_deg=-1)
 

@@ -34,6 +34,28 @@ def ref_project(name, k, p):
         mx, my = np.arctan2(x, z), y / np.hypot(x, z)
     elif name == "ec":
         mx, my = np.arctan2(x, z), np.arctan2(y, np.hypot(x, z))
+    elif name in ("ucm", "eucm"):
+        alpha = k[4]
+        beta = k[5] if name == "eucm" else 1.0
+        n = alpha * np.sqrt(beta * rho * rho + z * z) + (1 - alpha) * z
+        mx, my = x / n, y / n
+    elif name == "fov":
+        w = k[4]
+        a = np.arctan2(2 * np.tan(w / 2) * rho, z)
+        mx, my = a / (w * rho) * x, a / (w * rho) * y
+    elif name in ("radtan", "omni"):
+        if name == "radtan":
+            k1, k2, p1, p2, k3 = k[4:9]
+            xp, yp = x / z, y / z
+        else:
+            xi, k1, k2, p1, p2 = k[4:9]
+            k3 = 0.0
+            n = z + xi * np.sqrt(x * x + y * y + z * z)
+            xp, yp = x / n, y / n
+        r2 = xp * xp + yp * yp
+        radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        mx = xp * radial + 2 * p1 * xp * yp + p2 * (r2 + 2 * xp * xp)
+        my = yp * radial + p1 * (r2 + 2 * yp * yp) + 2 * p2 * xp * yp
     return np.stack([fx * mx + cx, fy * my + cy], axis=1)
 
 
@@ -41,7 +63,13 @@ MODELS = [("pinhole", K4, 80, fishproj.Pinhole), ("equidistant", K4, 170, fishpr
           ("ds", MV_2P4MP_195, 97, fishproj.DoubleSphere),
           ("cc", K4, 80, fishproj.CentralCylindrical),
           ("ec", K4, 170, fishproj.EquidistantCylindrical),
-          ("kb4", KB4, 100, fishproj.KannalaBrandt4)]
+          ("kb4", KB4, 100, fishproj.KannalaBrandt4),
+          ("ucm", K4 + [0.6], 100, fishproj.UnifiedCamera),
+          ("eucm", K4 + [0.6, 1.1], 100, fishproj.ExtendedUnifiedCamera),
+          ("fov", K4 + [0.9], 100, fishproj.FieldOfView),
+          ("radtan", K4 + [0.05, 0.01, 1e-3, -5e-4, 1e-3], 60, fishproj.PinholeRadTan),
+          ("omni", [700.0, 705.0, 640.5, 480.5, 0.9, -0.05, 0.005, 1e-3, -5e-4], 100,
+           fishproj.Omnidirectional)]
 
 
 @pytest.mark.parametrize("name,k,max_deg,cls", MODELS)
@@ -172,7 +200,9 @@ def test_errors():
         fishproj.camera("ds", [593.55, np.nan, 959.5, 599.5, -0.172, 0.593])
     with pytest.raises(ValueError, match="outside the model's domain"):
         fishproj.camera("ds", [593.55, 593.5, 959.5, 599.5, -0.172, 1.5])
-    with pytest.raises(ValueError, match="unknown camera model 'omni'"):
+    with pytest.raises(ValueError, match="unknown camera model 'mei'"):
+        fishproj.camera("mei", K4)
+    with pytest.raises(ValueError, match="takes 9 parameters, got 4"):
         fishproj.camera("omni", K4)
     with pytest.raises(ValueError, match="takes 6 parameters, got 4"):
         fishproj.DoubleSphere(K4)

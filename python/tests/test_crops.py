@@ -98,9 +98,13 @@ def test_warp_crop_dtypes_and_layouts(lens):
     # Border value outside the image.
     far = fishproj.make_crop_camera(lens, (W, H), (1800, 0, 300, 300), "PH")
     b = fishproj.warp_crop(rgb, far, border=[10, 20, 30])
-    _, _, valid = fishproj.make_warp_map(far)
+    mx, my, valid = fishproj.make_warp_map(far)
     assert (~valid).any()
-    np.testing.assert_array_equal(b[~valid], np.tile([10, 20, 30], ((~valid).sum(), 1)))
+    # Every bilinear tap is outside the image where the point is a pixel or more beyond its edge
+    # (or the models are invalid there); points within a pixel of it blend border and image.
+    outside = (mx <= -1) | (my <= -1) | (mx >= W) | (my >= H)
+    assert outside.any() and not (outside & valid).any()
+    np.testing.assert_array_equal(b[outside], np.tile([10, 20, 30], (outside.sum(), 1)))
 
 
 def test_crop_errors(lens):
