@@ -35,6 +35,22 @@ Eigen::Matrix<T, 4, 1> intrinsics() {
   return Eigen::Matrix<T, 4, 1>(T(k[0]), T(k[1]), T(k[2]), T(k[3]));
 }
 
+/// The parameters after fx fy cx cy of the UCM, EUCM, FOV, radtan and omni cameras here.
+template <class Model>
+std::vector<double> model_extras() {
+  using T = typename Model::Scalar;
+  if constexpr (std::is_same_v<Model, fishproj::UnifiedCamera<T>>) return {0.6};
+  if constexpr (std::is_same_v<Model, fishproj::ExtendedUnifiedCamera<T>>) return {0.6, 1.1};
+  if constexpr (std::is_same_v<Model, fishproj::FieldOfView<T>>) return {0.93};
+  if constexpr (std::is_same_v<Model, fishproj::PinholeRadTan<T>>) {
+    return {-0.25, 0.08, 1e-3, -5e-4, 0.0};  // k1 k2 p1 p2 k3
+  }
+  if constexpr (std::is_same_v<Model, fishproj::Omnidirectional<T>>) {
+    return {0.8, -0.1, 0.05, 1e-3, -5e-4};  // xi k1 k2 p1 p2
+  }
+  return {};
+}
+
 template <class Model>
 Model make_camera() {
   using T = typename Model::Scalar;
@@ -45,8 +61,16 @@ Model make_camera() {
     p.template head<4>() = intrinsics<T>();
     p.template tail<4>() << T(0.02), T(-0.004), T(0.0006), T(-0.00004);
     return Model(p);
-  } else {
+  } else if constexpr (Model::kNumParams == 4) {
     return Model(intrinsics<T>());
+  } else {
+    // The new models with plausible wide-angle values (and the radtan / omni distortion the
+    // OpenCV peers below take too).
+    typename Model::Params p;
+    p.template head<4>() = intrinsics<T>();
+    const std::vector<double> extra = model_extras<Model>();
+    for (std::size_t i = 0; i < extra.size(); ++i) p[Index(4 + i)] = T(extra[i]);
+    return Model(p);
   }
 }
 
@@ -62,7 +86,9 @@ fishproj::Points3<typename Model::Scalar> make_points(Index n) {
   const bool cylindrical = std::is_same_v<Model, fishproj::CentralCylindrical<T>> ||
                            std::is_same_v<Model, fishproj::EquidistantCylindrical<T>>;
   const bool ec = std::is_same_v<Model, fishproj::EquidistantCylindrical<T>>;
-  const double cap = std::is_same_v<Model, fishproj::Pinhole<T>> ? 60 * deg : 95 * deg;
+  const bool pinhole = std::is_same_v<Model, fishproj::Pinhole<T>> ||
+                       std::is_same_v<Model, fishproj::PinholeRadTan<T>>;
+  const double cap = pinhole ? 60 * deg : 95 * deg;
   fishproj::Points3<T> points(3, n);
   for (Index i = 0; i < n; ++i) {
     Eigen::Vector3d d;
@@ -370,7 +396,38 @@ void BM_OpenCvOmnidirProjectPoints(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_OpenCvOmnidirProjectPoints)->ArgName("n")->Arg(kBatch);
+
+/// cv::omnidir::projectPoints with the distortion of the Omnidirectional camera benchmarked
+/// above (xi = 0.8, k1 k2 p1 p2).
+void BM_OpenCvOmnidirProjectPointsDistorted(benchmark::State& state) {
+  const auto points = opencv_points(state.range(0), false);
+  std::vector<cv::Point2d> uv;
+  const auto e = model_extras<fishproj::Omnidirectional<double>>();
+  const cv::Matx14d d(e[1], e[2], e[3], e[4]);
+  const cv::Mat object(points, false), rvec = cv::Mat::zeros(3, 1, CV_64F),
+                                       tvec = cv::Mat::zeros(3, 1, CV_64F);
+  for (auto _ : state) {
+    cv::omnidir::projectPoints(object.reshape(3, 1), uv, rvec, tvec, opencv_k(), e[0], d);
+    clobber(uv.data());
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_OpenCvOmnidirProjectPointsDistorted)->ArgName("n")->Arg(kBatch);
 #endif
+
+/// cv::projectPoints with the distortion of the PinholeRadTan camera benchmarked above.
+void BM_OpenCvProjectPointsRadTan(benchmark::State& state) {
+  const auto points = opencv_points(state.range(0), true);
+  std::vector<cv::Point2d> uv;
+  const auto e = model_extras<fishproj::PinholeRadTan<double>>();
+  const std::vector<double> d(e.begin(), e.end());  // OpenCV's order: k1 k2 p1 p2 k3
+  for (auto _ : state) {
+    cv::projectPoints(points, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), opencv_k(), d, uv);
+    clobber(uv.data());
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_OpenCvProjectPointsRadTan)->ArgName("n")->Arg(kBatch);
 
 void BM_OpenCvProjectPoints(benchmark::State& state) {
   const auto points = opencv_points(state.range(0), true);
@@ -397,6 +454,16 @@ const bool registered = [] {
   register_model<fishproj::EquidistantCylindrical<double>>("EC,double");
   register_model<fishproj::KannalaBrandt4<float>>("KB4,float");
   register_model<fishproj::KannalaBrandt4<double>>("KB4,double");
+  register_model<fishproj::UnifiedCamera<float>>("UCM,float");
+  register_model<fishproj::UnifiedCamera<double>>("UCM,double");
+  register_model<fishproj::ExtendedUnifiedCamera<float>>("EUCM,float");
+  register_model<fishproj::ExtendedUnifiedCamera<double>>("EUCM,double");
+  register_model<fishproj::FieldOfView<float>>("FOV,float");
+  register_model<fishproj::FieldOfView<double>>("FOV,double");
+  register_model<fishproj::PinholeRadTan<float>>("RadTan,float");
+  register_model<fishproj::PinholeRadTan<double>>("RadTan,double");
+  register_model<fishproj::Omnidirectional<float>>("Omni,float");
+  register_model<fishproj::Omnidirectional<double>>("Omni,double");
   return true;
 }();
 

@@ -46,6 +46,21 @@ if(FISHPROJ_BUILD_TESTS)
   endforeach()
   set_tests_properties(example.pose PROPERTIES DEPENDS example.make_sample)
 
+  # fishproj_convert on an Intel RealSense T265's KB4 calibration (basalt's; a lens of about 165
+  # deg whose image corners lie beyond it): over the whole image the DS fit warns, naming the
+  # band where it fails, the models that fit better and the polynomial's growth; within the lens
+  # `best` picks EUCM, at 0.2-0.3 px.
+  set(_t265 ${PROJECT_SOURCE_DIR}/tests/data/io/basalt_t265_kb4.json)
+  add_test(NAME example.convert.warns
+           COMMAND sh -c "out=$(\"$0\" \"$@\" 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 0 ] && echo \"$out\" | grep -q 'warning: .*does not reproduce the source' && echo \"$out\" | grep -q 'warning: .*polynomial model' && echo \"$out\" | grep -q 'models that fit better over these rays: '"
+                   $<TARGET_FILE:fishproj_convert> --from ${_t265} --to-model ds
+                   --out ${_out}/t265_ds.json --report ${_out}/t265_ds_report.json)
+  add_test(NAME example.convert.best
+           COMMAND fishproj_convert --from ${_t265} --to-model best --max-angle 82
+                   --out ${_out}/t265_best.json --report ${_out}/t265_best_report.json)
+  set_tests_properties(example.convert.best PROPERTIES
+                       PASS_REGULAR_EXPRESSION "eucm +4163 +0\\.2[0-9]+ .*<- best")
+
   # fishproj_pose on bad input: exit status 1 and a message that says what is wrong.
   set(_sample ${PROJECT_SOURCE_DIR}/examples/data/sample)
   set(_pose_args --image ${_out}/sample/basketball_ds.png --camera ${_sample}/camera.json

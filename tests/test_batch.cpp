@@ -203,9 +203,20 @@ Model make_camera() {
   const auto& lens = fishproj::examples::lens("mv_2p4mp_195");
   typename Model::Params p;
   p.template head<4>() << T(lens.ds[0]), T(lens.ds[1]), T(lens.ds[2]), T(lens.ds[3]);
-  if constexpr (Model::kNumParams == 6) p.template tail<2>() << T(lens.ds[4]), T(lens.ds[5]);
-  if constexpr (Model::kNumParams == 8) {
+  if constexpr (std::is_same_v<Model, fishproj::DoubleSphere<T>>) {
+    p.template tail<2>() << T(lens.ds[4]), T(lens.ds[5]);
+  } else if constexpr (std::is_same_v<Model, fishproj::KannalaBrandt4<T>>) {
     p.template tail<4>() << T(0.02), T(-0.004), T(0.0006), T(-0.00004);
+  } else if constexpr (std::is_same_v<Model, fishproj::UnifiedCamera<T>>) {
+    p[4] = T(0.6);
+  } else if constexpr (std::is_same_v<Model, fishproj::ExtendedUnifiedCamera<T>>) {
+    p.template tail<2>() << T(0.6), T(1.1);
+  } else if constexpr (std::is_same_v<Model, fishproj::FieldOfView<T>>) {
+    p[4] = T(0.93);
+  } else if constexpr (std::is_same_v<Model, fishproj::PinholeRadTan<T>>) {
+    p.template tail<5>() << T(-0.25), T(0.08), T(1e-3), T(-5e-4), T(0);  // k1 k2 p1 p2 k3
+  } else if constexpr (std::is_same_v<Model, fishproj::Omnidirectional<T>>) {
+    p.template tail<5>() << T(0.8), T(-0.1), T(0.05), T(1e-3), T(-5e-4);  // xi k1 k2 p1 p2
   }
   return Model(p);
 }
@@ -254,7 +265,7 @@ fishproj::Points3<typename Model::Scalar> test_points(const Model& cam) {
   // Rays at angles theta from the axis around each boundary / series switch of the models:
   // 90 deg (pinhole), the DS bound acos(-w2), 180 deg (EF, KB4), the on-axis series threshold.
   std::vector<double> thetas = {M_PI / 2, M_PI, std::sqrt(std::sqrt(double(eps)))};
-  if constexpr (Model::kNumParams == 6)
+  if constexpr (std::is_same_v<Model, fishproj::DoubleSphere<T>>)
     thetas.push_back(std::acos(-double(cam.projection_bound())));
   for (const double theta : thetas) {
     for (const double delta : {0.0, 1e-2, 1e-4, 1e-6, 1e-9}) {
@@ -301,7 +312,7 @@ fishproj::Points2<typename Model::Scalar> test_pixels(const Model& cam) {
   // CC azimuth), pi / 2 (EC elevation), and the series thresholds.
   std::vector<double> radii = {M_PI, M_PI / 2,
                                std::sqrt(std::sqrt(double(std::numeric_limits<T>::epsilon())))};
-  if constexpr (Model::kNumParams == 6) {
+  if constexpr (std::is_same_v<Model, fishproj::DoubleSphere<T>>) {
     if (p[5] > T(0.5)) radii.push_back(1 / std::sqrt(2 * double(p[5]) - 1));
   }
   for (const double r : radii) {
@@ -336,7 +347,12 @@ using Models = ::testing::Types<
     fishproj::Equidistant<double>, fishproj::DoubleSphere<float>, fishproj::DoubleSphere<double>,
     fishproj::CentralCylindrical<float>, fishproj::CentralCylindrical<double>,
     fishproj::EquidistantCylindrical<float>, fishproj::EquidistantCylindrical<double>,
-    fishproj::KannalaBrandt4<float>, fishproj::KannalaBrandt4<double>>;
+    fishproj::KannalaBrandt4<float>, fishproj::KannalaBrandt4<double>,
+    fishproj::UnifiedCamera<float>, fishproj::UnifiedCamera<double>,
+    fishproj::ExtendedUnifiedCamera<float>, fishproj::ExtendedUnifiedCamera<double>,
+    fishproj::FieldOfView<float>, fishproj::FieldOfView<double>, fishproj::PinholeRadTan<float>,
+    fishproj::PinholeRadTan<double>, fishproj::Omnidirectional<float>,
+    fishproj::Omnidirectional<double>>;
 TYPED_TEST_SUITE(Batch, Models);
 
 // Tolerances: the kernels repeat the scalar operations, so DS and PH agree to the bit; the

@@ -111,6 +111,39 @@ INSTANTIATE_TEST_SUITE_P(Calibrate, EmbeddedLens,
                          ::testing::Values("tumvi_512_cam0", "tumvi_512_cam1", "dscamera_640",
                                            "mv_2p4mp_195", "mv_5p1mp_185"));
 
+// --- the unified, FOV, radial-tangential and omnidirectional models ---------------------------
+
+struct ModelCase {
+  const char* model;
+  std::vector<double> params;
+  double half_fov_deg;
+};
+
+class OtherModel : public ::testing::TestWithParam<ModelCase> {};
+
+TEST_P(OtherModel, RecoveredFromTwentyNoisyViewsByName) {
+  const ModelCase& c = GetParam();
+  const Eigen::VectorXd truth =
+      Eigen::Map<const Eigen::VectorXd>(c.params.data(), Eigen::Index(c.params.size()));
+  const AnyCamera<double> camera = AnyCamera<double>::from_name(c.model, truth);
+  std::vector<Eigen::Isometry3d> poses;
+  const auto views = synthetic_views(camera, 640, 480, c.half_fov_deg, &poses);
+  // By name, with no initial guess: the dispatch and each model's start.
+  const CalibrationResult r = calibrate(c.model, 640, 480, views, CalibrationOptions{});
+  EXPECT_EQ(r.model, c.model);
+  expect_recovered(r, truth, views, c.model);
+  EXPECT_LT(max_prediction_error(r, camera, poses), 0.3) << c.model;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Calibrate, OtherModel,
+    ::testing::Values(ModelCase{"ucm", {300, 300, 320, 240, 0.6}, 95},
+                      ModelCase{"eucm", {300, 300, 320, 240, 0.6, 1.1}, 95},
+                      ModelCase{"fov", {300, 300, 320, 240, 0.93}, 90},
+                      ModelCase{"radtan", {500, 500, 320, 240, -0.25, 0.08, 1e-3, -5e-4, 0}, 45},
+                      ModelCase{"omni", {600, 600, 320, 240, 1.2, -0.1, 0.05, 1e-3, -5e-4}, 90}),
+    [](const ::testing::TestParamInfo<ModelCase>& c) { return std::string(c.param.model); });
+
 TEST(Calibrate, DoubleSphereReportsBothMinima) {
   // tumvi_512_cam0 (xi = -0.172) has a second minimum near xi = +0.26 that fits these views
   // about as well; a start at xi = 0 rolls into either. calibrate() starts on both sides,
@@ -362,7 +395,7 @@ TEST(CalibrateErrors, ClearMessages) {
   v[0].board_points[3].z() = 0.01;
   expect_error(v, "view 0: board point 3 is off the z = 0 plane");
 
-  expect_error(good, "unknown model 'ucm'", {}, "ucm");
+  expect_error(good, "unknown model 'mei'", {}, "mei");
   CalibrationOptions options;
   options.fixed = {"k1"};
   expect_error(good, "unknown parameter 'k1' to fix (this model has: fx, fy, cx, cy, xi, alpha)",

@@ -1,6 +1,8 @@
 // Model-to-model conversion: exact cases (a model into itself, EF into KB4, PH into DS) end at
 // rounding level; a typical 190 deg Kannala-Brandt lens goes to DS and back under 0.1 px RMS;
-// the fit's cost function uses the models' closed-form Jacobians correctly; bad input throws.
+// the fit's cost function uses the models' closed-form Jacobians correctly; bad input throws;
+// a polynomial source followed beyond its lens warns, `best` picks the model that fits a T265
+// lens, and a DS lens goes to EUCM, UCM and FOV within the errors the fits report.
 #include <ceres/autodiff_cost_function.h>
 #include <gtest/gtest.h>
 
@@ -279,4 +281,99 @@ TEST(Convert, BadInputThrows) {
     if (k == 6) bad_options.max_iterations = 0;
     EXPECT_THROW(convert_camera(ds, 512, 512, "ds", bad_options), fishproj::ConversionError) << k;
   }
+}
+
+namespace {
+
+/// basalt's KB4 calibration of an Intel RealSense T265 (848 x 800), a lens of about 165 deg
+/// whose image corners lie beyond it: the polynomial is followed there to 227 deg.
+fishproj::KannalaBrandt4<double> t265_kb4() {
+  Eigen::Matrix<double, 8, 1> k;
+  k << 286.60, 286.46, 422.28, 395.22, -0.006762, 0.045170, -0.043515, 0.008375;
+  return fishproj::KannalaBrandt4<double>(k);
+}
+
+bool contains(const std::vector<std::string>& warnings, const std::string& text) {
+  for (const auto& w : warnings) {
+    if (w.find(text) != std::string::npos) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+TEST(Convert, PolynomialExtrapolatedIntoTheCornersWarns) {
+  // Over the whole image the DS fit follows the KB4 polynomial to 227 deg and misses it by
+  // pixels: both warnings, the error's angle band named.
+  const ConversionResult r = convert_camera<fishproj::DoubleSphere>(t265_kb4(), 848, 800);
+  EXPECT_GT(r.fov_deg, 220);
+  EXPECT_GT(r.rms_px, 1.0);
+  ASSERT_EQ(r.warnings.size(), 2u) << ::testing::PrintToString(r.warnings);
+  EXPECT_TRUE(contains(r.warnings, "does not reproduce the source")) << r.warnings[0];
+  EXPECT_TRUE(contains(r.warnings, "deg off the axis (")) << r.warnings[0];
+  EXPECT_TRUE(contains(r.warnings, "polynomial model")) << r.warnings[1];
+  // Within the lens (82 deg, about half its field of view) the polynomial is a lens's, and the
+  // warning about it is gone.
+  ConversionOptions o;
+  o.max_angle_deg = 82;
+  const ConversionResult inside = convert_camera<fishproj::DoubleSphere>(t265_kb4(), 848, 800, o);
+  EXPECT_FALSE(contains(inside.warnings, "polynomial model"));
+  // An exact conversion warns of nothing.
+  EXPECT_TRUE(convert_camera<fishproj::KannalaBrandt4>(t265_kb4(), 848, 800, o).warnings.empty());
+}
+
+TEST(Convert, BestPicksTheModelThatFitsTheT265WithinItsFieldOfView) {
+  ConversionOptions o;
+  o.max_angle_deg = 82;
+  const fishproj::BestConversion best = fishproj::convert_best(t265_kb4(), 848, 800, o);
+  ASSERT_EQ(best.fits.size(), std::size(fishproj::kClosedFormModels));
+  const ConversionResult& r = *best.fits[best.best].result;
+  EXPECT_LT(r.rms_px, 0.3) << r.camera.name();
+  // Within the lens the source's polynomial is a lens's shape (the best fit, EUCM at about
+  // 0.21 px, may still be reported as above the 0.2 px threshold).
+  EXPECT_FALSE(contains(r.warnings, "polynomial model")) << ::testing::PrintToString(r.warnings);
+  // The best has the lowest RMS among the fits over all the rays; the pinhole takes them all
+  // too here (82 deg), DS fits worse than the chosen model.
+  for (const auto& f : best.fits) {
+    if (f.result && f.result->samples == r.samples) {
+      EXPECT_GE(f.result->rms_px, r.rms_px) << f.model;
+    }
+  }
+  const auto& ds = best.fits[0];
+  ASSERT_EQ(ds.model, "ds");
+  ASSERT_TRUE(ds.result.has_value());
+  EXPECT_GT(ds.result->rms_px, r.rms_px);
+  // The error each fit reports is what it does on a denser grid of the source's pixels.
+  const auto [rms, max] = pixel_difference(r.camera, t265_kb4(), 848, 800, 82);
+  EXPECT_LE(rms, 1.25 * r.rms_px);
+  EXPECT_LE(max, 1.25 * r.max_px);
+}
+
+TEST(Convert, DoubleSphereLensIntoTheUnifiedModelsAndFovWithinTheReportedError) {
+  // tumvi_512_cam0 (DS, 195 deg) into EUCM, UCM and FOV over its field of view. Each fit's
+  // report (RMS and max over the fit's 80-sample grid) must hold on a grid of every fourth
+  // pixel, 1.6 times as dense: within a quarter more, as the errors vary smoothly between the
+  // fit's samples.
+  const auto& lens = fishproj::examples::lens("tumvi_512_cam0");
+  const fishproj::DoubleSphere<double> ds(lens.params());
+  ConversionOptions o;
+  o.max_angle_deg = lens.approx_fov_deg / 2;
+  for (const char* model : {"eucm", "ucm", "fov"}) {
+    SCOPED_TRACE(model);
+    const ConversionResult r = convert_camera(ds, 512, 512, model, o);
+    EXPECT_EQ(r.camera.name(), model);
+    EXPECT_TRUE(r.converged);
+    const auto [rms, max] = pixel_difference(r.camera, ds, 512, 512, o.max_angle_deg);
+    EXPECT_LE(rms, 1.25 * r.rms_px + 1e-9);
+    EXPECT_LE(max, 1.25 * r.max_px + 1e-9);
+    EXPECT_EQ(r.warnings.empty(), r.rms_px <= fishproj::kConversionWarnRmsPx);
+    RecordProperty(std::string(model) + "_rms_px", std::to_string(r.rms_px));
+    std::printf(
+        "tumvi_512_cam0 -> %s: RMS %.4f px, max %.4f px (grid of every 4th pixel: "
+        "%.4f, %.4f)\n",
+        model, r.rms_px, r.max_px, rms, max);
+  }
+  // EUCM holds DS to a fraction of a pixel (both are unified models with an ellipsoid or a
+  // second sphere).
+  EXPECT_LT(convert_camera(ds, 512, 512, "eucm", o).rms_px, 0.1);
 }

@@ -1,10 +1,12 @@
 // Tests of the per-person pipeline (fishproj/pose/pipeline.hpp) with a geometric crop network
 // that knows the person's true joints: the pipeline must give them back exactly for every
-// projection, carry the 2D joints into the input image, and refuse bad boxes and malformed
-// network output with clear errors.
+// projection, with a DS input and with UCM, EUCM, FOV, radtan and omni inputs fitted to it,
+// carry the 2D joints into the input image, and refuse bad boxes and malformed network output
+// with clear errors.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fishproj/calib/convert.hpp>
 #include <fishproj/pose/pipeline.hpp>
 #include <limits>
 #include <random>
@@ -22,8 +24,9 @@ using examples::h36m::kNumJoints;
 /// A crop network that sees the truth: it rebuilds the crop camera the pipeline builds (same
 /// box, projection and options) and reports each joint projected into the crop and its offset
 /// from the pelvis in the crop frame. It also checks that the crop it gets has its size.
+template <class Camera>
 struct OracleNetwork {
-  const DoubleSphere<double>& input;
+  const Camera& input;
   Eigen::Vector2i image_size;
   Box box;
   Projection projection;
@@ -58,6 +61,10 @@ struct OracleNetwork {
   }
 };
 
+template <class Camera>
+OracleNetwork(const Camera&, Eigen::Vector2i, Box, Projection, examples::Pose)
+    -> OracleNetwork<Camera>;
+
 class PipelineTest : public ::testing::Test {
  protected:
   const examples::Lens& lens = examples::lens("mv_2p4mp_195");
@@ -78,26 +85,39 @@ class PipelineTest : public ::testing::Test {
     const Eigen::Vector3d pelvis = pose.col(examples::h36m::kPelvis);
     return (R_cam_body * (pose.colwise() - pelvis)).colwise() + at;
   }
-  Box box_of(const examples::Pose& joints) const {
+  Box box_of(const examples::Pose& joints) const { return box_of(camera, joints); }
+  template <class Camera>
+  Box box_of(const Camera& input, const examples::Pose& joints) const {
     Eigen::Matrix2Xd uv(2, kNumJoints);
     for (int j = 0; j < kNumJoints; ++j) {
       Eigen::Vector2d q;
-      EXPECT_TRUE(camera.project(Eigen::Vector3d(joints.col(j)), q));
+      EXPECT_TRUE(input.project(Eigen::Vector3d(joints.col(j)), q));
       uv.col(j) = q;
     }
     return examples::person_box(uv, 0.1, size);
   }
+
+  /// The pipeline with an oracle network gives back the true pose, root and 2D joints for
+  /// every projection of a person `angle` degrees off the axis of `input`.
+  template <class Camera>
+  void expect_true_pose(const Camera& input, std::initializer_list<double> angles) const;
 };
 
 TEST_F(PipelineTest, RecoversTheTruePoseForEveryProjection) {
-  for (const double angle : {0.0, 45.0, 80.0}) {
+  expect_true_pose(camera, {0.0, 45.0, 80.0});
+}
+
+template <class Camera>
+void PipelineTest::expect_true_pose(const Camera& input,
+                                    std::initializer_list<double> angles) const {
+  for (const double angle : angles) {
     const examples::Pose truth = person(2500, angle);
-    const Box box = box_of(truth);
+    const Box box = box_of(input, truth);
     for (Projection p : kProjections) {
-      OracleNetwork net{camera, size, box, p, truth};
+      OracleNetwork net{input, size, box, p, truth};
       PersonOptions options;
       options.projection = p;
-      const PersonEstimate e = estimate_person(net, camera, image.view(), box, options);
+      const PersonEstimate e = estimate_person(net, input, image.view(), box, options);
       ASSERT_EQ(net.calls, 1);
       ASSERT_TRUE(e.pose.ok());
       EXPECT_EQ(e.projection, p);
@@ -110,7 +130,7 @@ TEST_F(PipelineTest, RecoversTheTruePoseForEveryProjection) {
       // of project / unproject, well under a micro-pixel).
       for (int j = 0; j < kNumJoints; ++j) {
         Eigen::Vector2d q;
-        ASSERT_TRUE(camera.project(Eigen::Vector3d(truth.col(j)), q));
+        ASSERT_TRUE(input.project(Eigen::Vector3d(truth.col(j)), q));
         ASSERT_TRUE(e.uv_valid[j]);
         EXPECT_LT((e.uv_input.col(j) - q).norm(), 1e-6);
       }
@@ -119,6 +139,35 @@ TEST_F(PipelineTest, RecoversTheTruePoseForEveryProjection) {
     }
   }
 }
+
+// The other input models, as AnyCamera: each fitted to the DS lens over its field of view
+// (radtan, a pinhole model, over 60 degrees), so that a person stands where the lens sees it.
+class PipelineOtherModel : public PipelineTest,
+                           public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(PipelineOtherModel, RecoversTheTruePoseForEveryProjection) {
+  const std::string model = GetParam();
+  ConversionOptions o;
+  o.max_angle_deg = model == "radtan" ? 60 : lens.approx_fov_deg / 2;
+  const AnyCamera<double> input = convert_camera(camera, lens.width, lens.height, model, o).camera;
+  ASSERT_EQ(input.name(), model);
+  if (model == "radtan") {
+    expect_true_pose(input, {0.0, 30.0});
+  } else {
+    expect_true_pose(input, {0.0, 45.0, 80.0});
+  }
+  // The hybrid rule on this camera: a near person's box spans more than 110 degrees (the
+  // radtan camera, 120 degrees wide, sees a person 5 m away, whose box spans less).
+  const examples::Pose near = model == "radtan" ? person(5000, 0) : person(450, 60);
+  const Box near_box = box_of(input, near);
+  OracleNetwork net{input, size, near_box, Projection::kDoubleSphere, near};
+  const PersonEstimate e = estimate_person(net, input, image.view(), near_box);
+  EXPECT_EQ(e.projection,
+            e.mbba_rad >= 110 * EIGEN_PI / 180 ? Projection::kDoubleSphere : Projection::kPinhole);
+}
+
+INSTANTIATE_TEST_SUITE_P(Pipeline, PipelineOtherModel,
+                         ::testing::Values("ucm", "eucm", "fov", "radtan", "omni"));
 
 TEST_F(PipelineTest, HybridRuleFollowsTheBoxAngle) {
   const examples::Pose near = person(450, 60), far = person(5000, 0);

@@ -79,7 +79,7 @@ struct CalibrationOutlier {
 };
 
 struct CalibrationResult {
-  std::string model;  ///< the model's kName ("ds", "kb4", "equidistant", "pinhole")
+  std::string model;  ///< the model's kName ("ds", "kb4", "equidistant", "pinhole", "ucm", ...)
   AnyCamera<double> camera;
   Eigen::VectorXd params;                ///< the model's storage order
   std::vector<std::string> param_names;  ///< same order
@@ -105,8 +105,9 @@ struct CalibrationResult {
   std::string solver_report;  ///< Ceres's brief report of the final solve
 };
 
-/// \brief Fits the intrinsics of ModelT (DoubleSphere, KannalaBrandt4, Equidistant, Pinhole)
-/// and one pose per view to the observed corners of a planar target.
+/// \brief Fits the intrinsics of ModelT (DoubleSphere, KannalaBrandt4, Equidistant, Pinhole,
+/// UnifiedCamera, ExtendedUnifiedCamera, FieldOfView, PinholeRadTan, Omnidirectional) and one
+/// pose per view to the observed corners of a planar target.
 ///
 /// Minimises \f$\sum_{v,i} \rho(\lVert \pi(R_v \mathbf{b}_i + \mathbf{t}_v; \mathbf{k}) -
 /// \mathbf{u}_{vi} \rVert^2)\f$ over the intrinsics \f$\mathbf{k}\f$ and the poses
@@ -391,8 +392,19 @@ inline CalibrationResult calibrate(std::string_view model, int width, int height
   if (model == Equidistant<double>::kName || model == "ef")
     return calibrate<Equidistant>(width, height, views, options);
   if (model == Pinhole<double>::kName) return calibrate<Pinhole>(width, height, views, options);
+  if (model == UnifiedCamera<double>::kName)
+    return calibrate<UnifiedCamera>(width, height, views, options);
+  if (model == ExtendedUnifiedCamera<double>::kName)
+    return calibrate<ExtendedUnifiedCamera>(width, height, views, options);
+  if (model == FieldOfView<double>::kName)
+    return calibrate<FieldOfView>(width, height, views, options);
+  if (model == PinholeRadTan<double>::kName)
+    return calibrate<PinholeRadTan>(width, height, views, options);
+  if (model == Omnidirectional<double>::kName)
+    return calibrate<Omnidirectional>(width, height, views, options);
   detail::calib::fail("unknown model '" + std::string(model) +
-                      "' (calibrate supports: ds, kb4, equidistant, pinhole)");
+                      "' (calibrate supports: ds, kb4, equidistant, pinhole, ucm, eucm, fov, "
+                      "radtan, omni)");
 }
 
 }  // namespace fishproj

@@ -8,8 +8,11 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -72,7 +75,12 @@ struct ConversionResult {
   std::vector<ConversionBand> bands;  ///< the error by angle off the axis, band_deg wide
   bool converged = false;             ///< Ceres reported convergence
   std::string solver_report;          ///< Ceres's brief report
+  /// What the user should know about this fit (see conversion_warnings()); empty when none.
+  std::vector<std::string> warnings;
 };
+
+/// The RMS error (px) above which a conversion is reported as not reproducing its source.
+inline constexpr double kConversionWarnRmsPx = 0.2;
 
 /// \brief Fits the target model ModelT to a source camera of `width` x `height` pixels.
 ///
@@ -109,6 +117,44 @@ template <class Source>
 ConversionResult convert_camera(const Source& source, int width, int height,
                                 std::string_view target_model,
                                 const ConversionOptions& options = {});
+
+/// The models convert_best() tries: those with a closed-form unprojection (all but KB4,
+/// radtan and omni, whose unprojections are iterative).
+inline constexpr std::string_view kClosedFormModels[] = {"ds",          "eucm",    "ucm", "fov",
+                                                         "equidistant", "pinhole", "cc",  "ec"};
+
+/// One model's fit in convert_best(): the result, or why there is none.
+struct ModelFit {
+  std::string model;
+  std::optional<ConversionResult> result;
+  std::string error;  ///< the ConversionError's message when there is no result
+};
+
+struct BestConversion {
+  std::vector<ModelFit> fits;  ///< in kClosedFormModels order
+  std::size_t best = 0;        ///< index into fits of the chosen one
+};
+
+/// \brief Fits every model of kClosedFormModels and picks the one with the lowest RMS error
+/// among those that represent the most rays (a pinhole cannot take rays at 90 degrees or
+/// more: it does not win by leaving them out). Ties go to the earlier model.
+/// \throws ConversionError when no model can be fitted.
+template <class Source>
+BestConversion convert_best(const Source& source, int width, int height,
+                            const ConversionOptions& options = {});
+
+/// \brief The warnings of a conversion, as convert_camera() stores them in
+/// ConversionResult::warnings:
+///  - the RMS error is above `max_rms_px`: names the first angle band where it is, and the worst;
+///  - the source is a polynomial model (KB4, radtan), valid only where it was calibrated, whose
+///    radius grows faster toward the image's corner than any real lens's: the slope of its
+///    distortion polynomial (d theta_d / d theta for KB4, d r_d / d r for radtan) at the widest
+///    fitted angle is more than twice that at the centre, or not positive (the polynomial folds
+///    back); the fit then follows the polynomial beyond the lens, and max_angle_deg should be
+///    half the lens's field of view.
+template <class Source>
+std::vector<std::string> conversion_warnings(const Source& source, const ConversionResult& result,
+                                             double max_rms_px = kConversionWarnRmsPx);
 
 // ---------------------------------------------------------------------------------------------
 
@@ -166,7 +212,42 @@ std::vector<typename Model::Params> unit_starts() {
     }
     return starts;
   }
+  // The unified models: alpha = 0.5 (beta = 1) is the stereographic projection, as DS's start,
+  // and alpha = 0 the pinhole, for narrow sources. Omni: xi = 1 is the stereographic projection
+  // too (and xi = 0 the pinhole). FOV reaches every ray but the one straight behind with any w;
+  // w = 1 is near the lenses' values (basalt's and Kalibr's FOV fisheyes have w of 0.9 to 1).
+  if constexpr (std::is_same_v<Model, UnifiedCamera<double>> ||
+                std::is_same_v<Model, ExtendedUnifiedCamera<double>> ||
+                std::is_same_v<Model, Omnidirectional<double>>) {
+    constexpr double wide = std::is_same_v<Model, Omnidirectional<double>> ? 1.0 : 0.5;
+    std::vector<typename Model::Params> starts{p, p};
+    starts[0][4] = wide;
+    starts[1][4] = 0.0;
+    return starts;
+  }
+  if constexpr (std::is_same_v<Model, FieldOfView<double>>) {
+    typename Model::Params k = p;
+    k[4] = 1.0;
+    return {k};
+  }
   return {p};
+}
+
+/// The parameter ranges of the fit beyond fx, fy > 0: {index, lower, upper} (an infinite bound
+/// is not set). Inside them, every model's params_valid() holds.
+template <class Model>
+std::vector<std::array<double, 3>> parameter_ranges() {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  if constexpr (std::is_same_v<Model, DoubleSphere<double>>) return {{4, -1, 1}, {5, 0, 1}};
+  if constexpr (std::is_same_v<Model, UnifiedCamera<double>>) return {{4, 0, 1}};
+  if constexpr (std::is_same_v<Model, ExtendedUnifiedCamera<double>>) {
+    return {{4, 0, 1}, {5, 1e-6, inf}};
+  }
+  if constexpr (std::is_same_v<Model, FieldOfView<double>>) {
+    return {{4, 1e-6, double(EIGEN_PI) - 1e-6}};
+  }
+  if constexpr (std::is_same_v<Model, Omnidirectional<double>>) return {{4, 0, inf}};
+  return {};
 }
 
 template <class Source>
@@ -230,11 +311,9 @@ void solve(const std::vector<Sample>& samples, const ConversionOptions& o,
   const double f_min = 1e-6 * std::max(k[0], k[1]);
   problem.SetParameterLowerBound(k.data(), 0, f_min);
   problem.SetParameterLowerBound(k.data(), 1, f_min);
-  if constexpr (std::is_same_v<Model, DoubleSphere<double>>) {
-    problem.SetParameterLowerBound(k.data(), 4, -1);
-    problem.SetParameterUpperBound(k.data(), 4, 1);
-    problem.SetParameterLowerBound(k.data(), 5, 0);
-    problem.SetParameterUpperBound(k.data(), 5, 1);
+  for (const auto& [index, lower, upper] : parameter_ranges<Model>()) {
+    if (std::isfinite(lower)) problem.SetParameterLowerBound(k.data(), int(index), lower);
+    if (std::isfinite(upper)) problem.SetParameterUpperBound(k.data(), int(index), upper);
   }
   if (o.fix_principal_point) {
     problem.SetManifold(k.data(), new ceres::SubsetManifold(Model::kNumParams, {2, 3}));
@@ -242,6 +321,8 @@ void solve(const std::vector<Sample>& samples, const ConversionOptions& o,
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = o.max_iterations;
+  // A start that fails (a pinhole in convert_best(), say) is reported in the result, not logged.
+  so.logging_type = ceres::SILENT;
   // Exact conversions (a model into itself, EF into KB4) should end at rounding level.
   so.function_tolerance = 1e-16;
   so.gradient_tolerance = 1e-16;
@@ -334,8 +415,114 @@ ConversionResult fit(const Source& source, int width, int height, const Conversi
   }
   fill_errors(samples, errors, o, result);
   result.camera = target;
+  result.warnings = conversion_warnings(source, result);
   return result;
 }
+
+/// The slope of a polynomial model's distortion at `theta` off the axis relative to that at the
+/// centre (1): d theta_d / d theta for KB4, d r_d / d r at r = tan(theta) for radtan; none for
+/// the other models (and radtan at 90 degrees or more).
+inline std::optional<double> polynomial_slope(const KannalaBrandt4<double>& c, double theta) {
+  const auto& k = c.params();
+  const double t2 = theta * theta;
+  return 1 + t2 * (3 * k[4] + t2 * (5 * k[5] + t2 * (7 * k[6] + t2 * 9 * k[7])));
+}
+inline std::optional<double> polynomial_slope(const PinholeRadTan<double>& c, double theta) {
+  if (!(theta < 0.5 * double(EIGEN_PI))) return std::nullopt;
+  const auto& k = c.params();
+  const double r2 = std::tan(theta) * std::tan(theta);
+  return 1 + r2 * (3 * k[4] + r2 * (5 * k[5] + r2 * 7 * k[8]));
+}
+template <class Model>
+std::optional<double> polynomial_slope(const Model&, double) {
+  return std::nullopt;
+}
+inline std::optional<double> polynomial_slope(const AnyCamera<double>& c, double theta) {
+  return std::visit([&](const auto& m) { return polynomial_slope(m, theta); }, c.variant());
+}
+
+inline std::string fixed(double v, int digits) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.*f", digits, v);
+  return text;
+}
+
+}  // namespace detail::convert
+
+template <class Source>
+std::vector<std::string> conversion_warnings(const Source& source, const ConversionResult& r,
+                                             double max_rms_px) {
+  using detail::convert::fixed;
+  std::vector<std::string> warnings;
+  const std::string target(r.camera.name());
+  if (r.rms_px > max_rms_px) {
+    const ConversionBand* first = nullptr;
+    const ConversionBand* worst = nullptr;
+    for (const ConversionBand& b : r.bands) {
+      if (b.samples == 0) continue;
+      if (first == nullptr && b.rms_px > max_rms_px) first = &b;
+      if (worst == nullptr || b.rms_px > worst->rms_px) worst = &b;
+    }
+    std::string w = "the " + target + " fit does not reproduce the source: RMS " +
+                    fixed(r.rms_px, 3) + " px (max " + fixed(r.max_px, 3) + " px) over " +
+                    fixed(r.fov_deg, 1) + " deg, above " + fixed(max_rms_px, 2) + " px";
+    if (first != nullptr && worst != nullptr) {
+      w += "; the error exceeds it from " + fixed(first->angle_min_deg, 0) + " deg off the axis (" +
+           fixed(first->angle_min_deg, 0) + "-" + fixed(first->angle_max_deg, 0) + " deg: RMS " +
+           fixed(first->rms_px, 3) + " px) and is largest at " + fixed(worst->angle_min_deg, 0) +
+           "-" + fixed(worst->angle_max_deg, 0) + " deg (RMS " + fixed(worst->rms_px, 3) + " px)";
+    }
+    warnings.push_back(w);
+  }
+  const double widest = 0.5 * r.fov_deg * double(EIGEN_PI) / 180;
+  if (const std::optional<double> slope = detail::convert::polynomial_slope(source, widest)) {
+    if (!(*slope > 0 && *slope <= 2)) {
+      warnings.push_back(
+          "the source is a polynomial model, valid only where it was calibrated, and at " +
+          fixed(0.5 * r.fov_deg, 1) + " deg off the axis (the widest fitted ray) its " +
+          "distortion's slope is " + fixed(*slope, 2) + " times that at the centre" +
+          (*slope > 0 ? " (no real lens's radius grows so fast toward the image corner)"
+                      : " (the polynomial folds back there)") +
+          ": the fit follows the polynomial beyond the lens; fit only up to half the lens's "
+          "field of view (ConversionOptions::max_angle_deg, --max-angle)");
+    }
+  }
+  return warnings;
+}
+
+template <class Source>
+BestConversion convert_best(const Source& source, int width, int height,
+                            const ConversionOptions& options) {
+  BestConversion best;
+  std::string errors;
+  int most = -1;
+  double lowest = std::numeric_limits<double>::infinity();
+  for (std::string_view name : kClosedFormModels) {
+    ModelFit fit{std::string(name), std::nullopt, ""};
+    try {
+      fit.result = convert_camera(source, width, height, name, options);
+    } catch (const ConversionError& e) {
+      fit.error = e.what();
+      errors += "\n  " + fit.error;
+    }
+    best.fits.push_back(std::move(fit));
+  }
+  for (std::size_t i = 0; i < best.fits.size(); ++i) {
+    const auto& r = best.fits[i].result;
+    if (r && r->samples > most) most = r->samples;
+  }
+  if (most < 0) throw ConversionError("fishproj::convert_best: no model could be fitted:" + errors);
+  for (std::size_t i = 0; i < best.fits.size(); ++i) {
+    const auto& r = best.fits[i].result;
+    if (r && r->samples == most && r->rms_px < lowest) {
+      lowest = r->rms_px;
+      best.best = i;
+    }
+  }
+  return best;
+}
+
+namespace detail::convert {
 
 template <class Source, std::size_t I = 0>
 ConversionResult by_name(const Source& source, int width, int height, std::string_view name,

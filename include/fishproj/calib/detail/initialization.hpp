@@ -22,8 +22,13 @@
 #include "fishproj/calib/detail/reprojection_cost.hpp"
 #include "fishproj/camera/double_sphere.hpp"
 #include "fishproj/camera/equidistant.hpp"
+#include "fishproj/camera/extended_unified.hpp"
+#include "fishproj/camera/field_of_view.hpp"
 #include "fishproj/camera/kannala_brandt4.hpp"
+#include "fishproj/camera/omnidirectional.hpp"
 #include "fishproj/camera/pinhole.hpp"
+#include "fishproj/camera/pinhole_radtan.hpp"
+#include "fishproj/camera/unified.hpp"
 
 namespace fishproj {
 
@@ -109,6 +114,67 @@ struct CalibrationModelTraits<DoubleSphere> {
   static double preference(const Params& k) {
     return k[4];
   }
+};
+
+// The models below start at a projection that is f theta near the centre, as the others, and
+// that reaches rays beyond 90 degrees where the model can: their focal-length search is then
+// the same. Their costs have no known second minimum (no profile).
+
+template <>
+struct CalibrationModelTraits<UnifiedCamera> : detail::calib::NoProfile {
+  static std::vector<const char*> names() { return {"fx", "fy", "cx", "cy", "alpha"}; }
+  /// alpha = 0.5: the stereographic projection r = 2 f tan(theta / 2) (as DS's start).
+  static Eigen::Matrix<double, 5, 1> start(double f, double cx, double cy) {
+    return (Eigen::Matrix<double, 5, 1>() << f, f, cx, cy, 0.5).finished();
+  }
+  static std::vector<std::array<double, 3>> bounds() { return {{4, 0, 1}}; }
+};
+
+template <>
+struct CalibrationModelTraits<ExtendedUnifiedCamera> : detail::calib::NoProfile {
+  static std::vector<const char*> names() { return {"fx", "fy", "cx", "cy", "alpha", "beta"}; }
+  /// alpha = 0.5, beta = 1: the stereographic projection.
+  static Eigen::Matrix<double, 6, 1> start(double f, double cx, double cy) {
+    return (Eigen::Matrix<double, 6, 1>() << f, f, cx, cy, 0.5, 1.0).finished();
+  }
+  /// beta > 0 (an upper bound of 1e6 only keeps the solver finite).
+  static std::vector<std::array<double, 3>> bounds() { return {{4, 0, 1}, {5, 1e-6, 1e6}}; }
+};
+
+template <>
+struct CalibrationModelTraits<FieldOfView> : detail::calib::NoProfile {
+  static std::vector<const char*> names() { return {"fx", "fy", "cx", "cy", "w"}; }
+  /// w = 1 (near the lenses' values), fx = f w / (2 tan(w / 2)): r = f theta near the centre.
+  static Eigen::Matrix<double, 5, 1> start(double f, double cx, double cy) {
+    const double w = 1.0, fw = f * w / (2 * std::tan(w / 2));
+    return (Eigen::Matrix<double, 5, 1>() << fw, fw, cx, cy, w).finished();
+  }
+  static std::vector<std::array<double, 3>> bounds() { return {{4, 1e-6, M_PI - 1e-6}}; }
+};
+
+template <>
+struct CalibrationModelTraits<PinholeRadTan> : detail::calib::NoProfile {
+  static std::vector<const char*> names() {
+    return {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
+  }
+  /// No distortion: the pinhole (corners 90 degrees or more off the axis cannot be used).
+  static Eigen::Matrix<double, 9, 1> start(double f, double cx, double cy) {
+    return (Eigen::Matrix<double, 9, 1>() << f, f, cx, cy, 0, 0, 0, 0, 0).finished();
+  }
+  static std::vector<std::array<double, 3>> bounds() { return {}; }
+};
+
+template <>
+struct CalibrationModelTraits<Omnidirectional> : detail::calib::NoProfile {
+  static std::vector<const char*> names() {
+    return {"fx", "fy", "cx", "cy", "xi", "k1", "k2", "p1", "p2"};
+  }
+  /// xi = 1 without distortion, fx = 2 f: the stereographic projection, f theta near the centre.
+  static Eigen::Matrix<double, 9, 1> start(double f, double cx, double cy) {
+    return (Eigen::Matrix<double, 9, 1>() << 2 * f, 2 * f, cx, cy, 1, 0, 0, 0, 0).finished();
+  }
+  /// xi >= 0 (an upper bound of 1e3 only keeps the solver finite).
+  static std::vector<std::array<double, 3>> bounds() { return {{4, 0, 1e3}}; }
 };
 
 namespace detail::calib {
