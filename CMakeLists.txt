@@ -15,7 +15,8 @@ option(FISHPROJ_INSTALL "Generate the install target" ${FISHPROJ_MASTER_PROJECT}
 option(FISHPROJ_WERROR "Treat warnings as errors in fishproj's own tests, benchmarks and examples" OFF)
 option(FISHPROJ_SANITIZE "Build fishproj's own tests and examples with ASan + UBSan" OFF)
 option(FISHPROJ_BUILD_FUZZERS "Build the libFuzzer harnesses in fuzz/ (clang only)" OFF)
-option(FISHPROJ_BUILD_PYTHON "Build the Python module (where pybind11 is found)" OFF)
+option(FISHPROJ_BUILD_PYTHON "Build the Python module (where pybind11 is found)"
+       ${FISHPROJ_MASTER_PROJECT})
 
 include(GNUInstallDirs)
 

@@ -17,7 +17,8 @@ if(MODE STREQUAL "find_package")
   # Install the package as a user would: a top-level configure with only the install on.
   run_step(${CMAKE_COMMAND} -S ${FISHPROJ_SOURCE_DIR} -B ${root}/fishproj-build
            -G ${CMAKE_GENERATOR} -DFISHPROJ_BUILD_TESTS=OFF -DFISHPROJ_BUILD_BENCHMARKS=OFF
-           -DFISHPROJ_BUILD_EXAMPLES=OFF -DCMAKE_INSTALL_PREFIX=${root}/prefix)
+           -DFISHPROJ_BUILD_EXAMPLES=OFF -DFISHPROJ_BUILD_PYTHON=OFF
+           -DCMAKE_INSTALL_PREFIX=${root}/prefix)
   run_step(${CMAKE_COMMAND} --install ${root}/fishproj-build)
   list(APPEND consumer_args -DCMAKE_PREFIX_PATH=${root}/prefix)
 else()
