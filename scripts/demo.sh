@@ -8,7 +8,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 bash scripts/setup_models.sh
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DFISHPROJ_BUILD_TESTS=OFF \
+cmake -S . -B build -DCMAKE_CXX_COMPILER=g++ -DCMAKE_BUILD_TYPE=Release -DFISHPROJ_BUILD_TESTS=OFF \
   -DFISHPROJ_BUILD_BENCHMARKS=OFF
 cmake --build build -j "$(nproc)" --target fishproj_make_sample fishproj_pose fishproj_study \
   fishproj_crops fishproj_fov

@@ -55,5 +55,12 @@ case "${1:-}" in
 esac
 jobs=$(nproc)
 cmake -S . -B "$build" "${common[@]}" "${args[@]}"
+# A cache made with another compiler (scripts/demo.sh's default c++, say) is deleted by CMake when
+# the compiler changes, and the options given here are then lost with it: check that they hold,
+# and configure from an empty cache when they do not.
+if ! grep -q '^FISHPROJ_WERROR:BOOL=ON$' "$build/CMakeCache.txt"; then
+  rm -rf "$build/CMakeCache.txt" "$build/CMakeFiles"
+  cmake -S . -B "$build" "${common[@]}" "${args[@]}"
+fi
 cmake --build "$build" -j "$jobs"
 ctest --test-dir "$build" -j "$jobs" --output-on-failure --no-tests=error
