@@ -263,9 +263,12 @@ fishproj::Points3<typename Model::Scalar> test_points(const Model& cam) {
     v.push_back(p);
   }
   // Rays at angles theta from the axis around each boundary / series switch of the models:
-  // 90 deg (pinhole), the DS bound acos(-w2), 180 deg (EF, KB4), the on-axis series threshold.
+  // 90 deg (pinhole), the DS / UCM / omni bound acos(-w), 180 deg (EF, KB4), the on-axis series
+  // threshold.
   std::vector<double> thetas = {M_PI / 2, M_PI, std::sqrt(std::sqrt(double(eps)))};
-  if constexpr (std::is_same_v<Model, fishproj::DoubleSphere<T>>)
+  if constexpr (std::is_same_v<Model, fishproj::DoubleSphere<T>> ||
+                std::is_same_v<Model, fishproj::UnifiedCamera<T>> ||
+                std::is_same_v<Model, fishproj::Omnidirectional<T>>)
     thetas.push_back(std::acos(-double(cam.projection_bound())));
   for (const double theta : thetas) {
     for (const double delta : {0.0, 1e-2, 1e-4, 1e-6, 1e-9}) {
@@ -308,12 +311,19 @@ fishproj::Points2<typename Model::Scalar> test_pixels(const Model& cam) {
   for (const V& uv : {V(nan, 0), V(0, nan), V(inf, 0), V(0, -inf), V(p[2], p[3])}) {
     v.push_back(uv);
   }
-  // Normalised radii / angles at the boundaries: DS r^2 = 1 / (2 alpha - 1), pi (EF, KB4,
+  // Normalised radii / angles at the boundaries: DS and UCM r^2 = 1 / (2 alpha - 1), EUCM
+  // r^2 = 1 / (beta (2 alpha - 1)), pi (EF, KB4, FOV's w r_d,
   // CC azimuth), pi / 2 (EC elevation), and the series thresholds.
   std::vector<double> radii = {M_PI, M_PI / 2,
                                std::sqrt(std::sqrt(double(std::numeric_limits<T>::epsilon())))};
   if constexpr (std::is_same_v<Model, fishproj::DoubleSphere<T>>) {
     if (p[5] > T(0.5)) radii.push_back(1 / std::sqrt(2 * double(p[5]) - 1));
+  } else if constexpr (std::is_same_v<Model, fishproj::UnifiedCamera<T>>) {
+    if (p[4] > T(0.5)) radii.push_back(1 / std::sqrt(2 * double(p[4]) - 1));
+  } else if constexpr (std::is_same_v<Model, fishproj::ExtendedUnifiedCamera<T>>) {
+    if (p[4] > T(0.5)) radii.push_back(1 / std::sqrt(double(p[5]) * (2 * double(p[4]) - 1)));
+  } else if constexpr (std::is_same_v<Model, fishproj::FieldOfView<T>>) {
+    radii.push_back(M_PI / double(p[4]));
   }
   for (const double r : radii) {
     for (const double delta : {0.0, 1e-3, 1e-5, 1e-7, 1e-10}) {
@@ -366,11 +376,11 @@ constexpr double kValueUlps = 8;
 template <class Model>
 constexpr double kJacobianUlps = Model::kNumParams == 8 ? 64 : 16;
 
-TYPED_TEST(Batch, ProjectEqualsScalarPointByPoint) {
-  using Model = TypeParam;
+/// project_points of `cam` against its project(), point by point.
+template <class Model>
+void expect_project_equals_scalar(const Model& cam,
+                                  const fishproj::Points3<typename Model::Scalar>& points) {
   using T = typename Model::Scalar;
-  const Model cam = make_camera<Model>();
-  const fishproj::Points3<T> points = test_points(cam);
   const Index n = points.cols();
   fishproj::Points2<T> uv(2, n), d_uv_d_point;
   fishproj::ValidMask valid(n), valid_j(n);
@@ -409,11 +419,11 @@ TYPED_TEST(Batch, ProjectEqualsScalarPointByPoint) {
   EXPECT_GT(n_valid, n / 3);
 }
 
-TYPED_TEST(Batch, UnprojectEqualsScalarPointByPoint) {
-  using Model = TypeParam;
+/// unproject_points of `cam` against its unproject(), pixel by pixel.
+template <class Model>
+void expect_unproject_equals_scalar(const Model& cam,
+                                    const fishproj::Points2<typename Model::Scalar>& pixels) {
   using T = typename Model::Scalar;
-  const Model cam = make_camera<Model>();
-  const fishproj::Points2<T> pixels = test_pixels(cam);
   const Index n = pixels.cols();
   fishproj::Points3<T> rays(2 + 1, n), rays_j(3, n), d_ray_d_uv;
   fishproj::ValidMask valid(n), valid_j(n);
@@ -441,6 +451,93 @@ TYPED_TEST(Batch, UnprojectEqualsScalarPointByPoint) {
     }
   }
   EXPECT_GT(n_valid, n / 3);
+}
+
+TYPED_TEST(Batch, ProjectEqualsScalarPointByPoint) {
+  const TypeParam cam = make_camera<TypeParam>();
+  expect_project_equals_scalar(cam, test_points(cam));
+}
+
+TYPED_TEST(Batch, UnprojectEqualsScalarPointByPoint) {
+  const TypeParam cam = make_camera<TypeParam>();
+  expect_unproject_equals_scalar(cam, test_pixels(cam));
+}
+
+TYPED_TEST(Batch, FloatAndDoubleRunASimdKernel) {
+  // Every model has a SIMD kernel; where Eigen vectorises T, the batch functions use it.
+  EXPECT_EQ(fishproj::detail::kSimdModel<TypeParam>,
+            fishproj::detail::simd::kVectorized<typename TypeParam::Scalar>);
+}
+
+/// The radial-tangential models with a strong barrel distortion whose radial map folds back
+/// (slope 1 + 3 k1 r^2 + 5 k2 r^4 zero at r^2 = 0.901 for PinholeRadTan and 1.06 for
+/// Omnidirectional): points and pixels around the fold, where validity ends.
+template <class Model>
+Model folding_camera() {
+  using T = typename Model::Scalar;
+  typename Model::Params p;
+  if constexpr (std::is_same_v<Model, fishproj::PinholeRadTan<T>>) {
+    p << T(600), T(610), T(640), T(400), T(-0.4), T(0.02), T(2e-3), T(-1e-3), T(0);
+  } else {
+    p << T(600), T(610), T(640), T(400), T(1.2), T(-0.35), T(0.02), T(2e-3), T(-1e-3);
+  }
+  return Model(p);
+}
+
+template <class Model>
+class BatchFold : public ::testing::Test {};
+using FoldingModels =
+    ::testing::Types<fishproj::PinholeRadTan<float>, fishproj::PinholeRadTan<double>,
+                     fishproj::Omnidirectional<float>, fishproj::Omnidirectional<double>>;
+TYPED_TEST_SUITE(BatchFold, FoldingModels);
+
+TYPED_TEST(BatchFold, ValidityAroundTheFoldEqualsScalar) {
+  using Model = TypeParam;
+  using T = typename Model::Scalar;
+  const Model cam = folding_camera<Model>();
+  const auto dist = cam.distortion();
+  // The fold: the first r^2 where the slope of r -> r R(r^2) reaches zero.
+  double fold_r2 = 0;
+  while (double(dist.slope(T(fold_r2))) > 0 && fold_r2 < 100) fold_r2 += 1e-4;
+  ASSERT_LT(fold_r2, 100);
+  // Points whose normalised radius (x / z or x / (z + xi d)) is around the fold, and pixels
+  // around the fold's image radius, both along three azimuths.
+  std::vector<Eigen::Matrix<T, 3, 1>> points;
+  std::vector<Eigen::Matrix<T, 2, 1>> pixels;
+  Eigen::Matrix<T, 2, 1> fold_uv;
+  for (const double rel : {0.5, 0.9, 0.99, 0.999, 0.9999, 1.0, 1.0001, 1.001, 1.01, 1.1, 2.0}) {
+    const double r = std::sqrt(fold_r2) * rel;
+    for (const double phi : {0.0, 1.0, 2.5}) {
+      const double x = r * std::cos(phi), y = r * std::sin(phi);
+      if constexpr (std::is_same_v<Model, fishproj::PinholeRadTan<T>>) {
+        points.emplace_back(T(x), T(y), T(1));
+      } else {
+        // (x, y) = P / (z + xi |P|) on the unit sphere: the lift of Omnidirectional::unproject.
+        const double xi = double(cam.params()[4]), r2 = x * x + y * y;
+        const double f = (xi + std::sqrt(1 + (1 - xi * xi) * r2)) / (1 + r2);
+        points.emplace_back(T(f * x), T(f * y), T(f - xi));
+      }
+      const Eigen::Matrix<T, 2, 1> m =
+          dist.distort(Eigen::Matrix<T, 2, 1>(T(x), T(y)) * T(1.0 / rel));
+      for (const double s : {0.98, 0.999, 1.0, 1.001, 1.02}) {
+        fold_uv << cam.params()[2] + cam.params()[0] * T(double(m[0]) * rel * s),
+            cam.params()[3] + cam.params()[1] * T(double(m[1]) * rel * s);
+        pixels.push_back(fold_uv);
+      }
+    }
+  }
+  fishproj::Points3<T> p3(3, Index(points.size()));
+  for (std::size_t i = 0; i < points.size(); ++i) p3.col(Index(i)) = points[i];
+  fishproj::Points2<T> p2(2, Index(pixels.size()));
+  for (std::size_t i = 0; i < pixels.size(); ++i) p2.col(Index(i)) = pixels[i];
+  fishproj::ValidMask valid(p3.cols());
+  fishproj::Points2<T> uv(2, p3.cols());
+  const Index n_valid = fishproj::project_points(cam, p3, uv, valid);
+  // Both sides of the fold are there.
+  EXPECT_GT(n_valid, 0);
+  EXPECT_LT(n_valid, p3.cols());
+  expect_project_equals_scalar(cam, p3);
+  expect_unproject_equals_scalar(cam, p2);
 }
 
 TYPED_TEST(Batch, EveryBatchSizeAndStridedViewsAndThreadsGiveTheSameResult) {

@@ -53,6 +53,8 @@
 #include "fishproj/camera/any_camera.hpp"
 #include "fishproj/camera/detail/batch_kernels.hpp"
 #include "fishproj/camera/detail/batch_kernels_fisheye.hpp"
+#include "fishproj/camera/detail/batch_kernels_radtan.hpp"
+#include "fishproj/camera/detail/batch_kernels_unified.hpp"
 #include "fishproj/camera/detail/simd_pack.hpp"
 
 namespace fishproj {

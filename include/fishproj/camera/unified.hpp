@@ -111,7 +111,8 @@ class UnifiedCamera {
  private:
   ExtendedUnifiedCamera<T> extended() const {
     typename ExtendedUnifiedCamera<T>::Params p;
-    p << params_, T(1);
+    p.template head<kNumParams>() = params_;
+    p[kNumParams] = T(1);
     return ExtendedUnifiedCamera<T>(p);
   }
 

@@ -84,6 +84,24 @@ struct Intrinsics {
   }
 };
 
+/// The Jacobian of a unit ray r = v / |v| through v: d r / d m = (I - r r^T) / |v| * d v / d m,
+/// with detail::d_normalized()'s entries; dv and the result are 3x2, row by row.
+template <class T>
+inline void d_normalized_times(const Pack<T> (&r)[3], const Pack<T>& norm_inv,
+                               const Pack<T> (&dv)[6], Pack<T> (&out)[6]) {
+  using P = Pack<T>;
+  const P xx = r[0] * r[0], yy = r[1] * r[1], zz = r[2] * r[2];
+  const P xy = -r[0] * r[1], xz = -r[0] * r[2], yz = -r[1] * r[2];
+  const P p[3][3] = {{(yy + zz) * norm_inv, xy * norm_inv, xz * norm_inv},
+                     {xy * norm_inv, (xx + zz) * norm_inv, yz * norm_inv},
+                     {xz * norm_inv, yz * norm_inv, (xx + yy) * norm_inv}};
+  for (int i = 0; i < 3; ++i) {
+    for (int c = 0; c < 2; ++c) {
+      out[2 * i + c] = p[i][0] * dv[c] + p[i][1] * dv[2 + c] + p[i][2] * dv[4 + c];
+    }
+  }
+}
+
 /// common.hpp's point_norm2_in_range(): min / eps^2 <= n2 <= max * eps (false for NaN).
 template <class T>
 inline Mask<T> point_norm2_in_range(const Pack<T>& n2) {

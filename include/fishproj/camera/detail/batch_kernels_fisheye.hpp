@@ -1,16 +1,18 @@
 // fishproj — wide-angle camera geometry. BSD-3-Clause.
 /// \file
-/// Branch-free SIMD kernels of the equidistant and Kannala-Brandt (KB4) models, with the
-/// interface and the conventions of batch_kernels.hpp.
+/// Branch-free SIMD kernels of the equidistant, Kannala-Brandt (KB4) and field-of-view (FOV)
+/// models, with the interface and the conventions of batch_kernels.hpp.
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 
 #include "fishproj/camera/common.hpp"
 #include "fishproj/camera/detail/batch_kernels.hpp"
 #include "fishproj/camera/detail/simd_math.hpp"
 #include "fishproj/camera/detail/simd_pack.hpp"
 #include "fishproj/camera/equidistant.hpp"
+#include "fishproj/camera/field_of_view.hpp"
 #include "fishproj/camera/kannala_brandt4.hpp"
 
 namespace fishproj::detail::simd {
@@ -207,6 +209,83 @@ struct Kernel<KannalaBrandt4<T>> {
       k.d_ray_d_uv(s + kk * mx * mx, kxy, kxy, s + kk * my * my, l * mx, l * my, j);
     }
     return isfinite(td2) & (series | converged);
+  }
+};
+
+// ---------------------------------------------------------------------------------------------
+
+/// FieldOfView: the equidistant projection of (2 t x, 2 t y, z), t = tan(w / 2), scaled by 1 / w
+/// (off_axis() on the scaled point, as the scalar model); its validity is that of the point
+/// itself.
+template <class T>
+struct Kernel<FieldOfView<T>> {
+  using P = Pack<T>;
+  Intrinsics<T> k;
+  T w, t2, w_inv, t2_w_inv, w_cubed, minus_w_sq, eps2, pi_sq;
+
+  explicit Kernel(const FieldOfView<T>& model)
+      : k(model),
+        w(model.params()[4]),
+        t2(T(2) * std::tan(w / T(2))),
+        w_inv(T(1) / w),
+        t2_w_inv(t2 * w_inv),
+        w_cubed(w * w * w),
+        minus_w_sq(-w * w),
+        eps2(epsilon<T>() * epsilon<T>()),
+        pi_sq(T(double(EIGEN_PI)) * T(double(EIGEN_PI))) {}
+
+  template <bool kJac>
+  Mask<T> project(const P (&point)[3], P (&uv)[2], P* j) const {
+    const P &x = point[0], &y = point[1], &z = point[2];
+    const P scaled[3] = {P(t2) * x, P(t2) * y, z};
+    const P &xs = scaled[0], &ys = scaled[1];
+    OffAxisPack<T> a;
+    off_axis<T, kJac>(scaled, a);
+    const P gw = a.g * P(w_inv);
+    const P mx = gw * xs, my = gw * ys;
+    k.pixel(mx, my, uv);
+    if constexpr (kJac) {
+      const P wq0 = a.w * a.q0, wq1 = a.w * a.q1;
+      const P ps2 = xs * xs + ys * ys + z * z;
+      const P s(t2_w_inv);
+      k.d_uv_d_point((a.g + wq0 * a.q0) * s, (wq0 * a.q1) * s, -xs * P(w_inv) / ps2,
+                     (wq1 * a.q0) * s, (a.g + wq1 * a.q1) * s, -ys * P(w_inv) / ps2, j);
+    }
+    const P rho2 = x * x + y * y, d2 = rho2 + z * z;
+    return point_norm2_in_range(d2) & ((z > P(T(0))) | (rho2 > P(eps2) * d2));
+  }
+
+  template <bool kJac>
+  Mask<T> unproject(const P (&uv)[2], P (&ray)[3], P* j) const {
+    P mx, my;
+    k.normalized(uv, mx, my);
+    const P rd2 = mx * mx + my * my;
+    const P a2 = P(w * w) * rd2;
+    const Mask<T> series = a2 < P(series_threshold_sq<T>());
+    const P a = sqrt(a2);
+    P sa, ca_closed;
+    sincos(a, sa, ca_closed);
+    const P sinc = select(series, T(1) + a2 * (P(T(-1) / T(6)) + a2 / T(120)), sa / a);
+    const P ca = select(series, T(1) + a2 * (P(T(-0.5)) + a2 / T(24)), ca_closed);
+    const P s = P(w) * sinc / P(t2);
+    const P v[3] = {s * mx, s * my, ca};
+    const P norm_inv = T(1) / sqrt(s * s * rd2 + ca * ca);
+    ray[0] = v[0] * norm_inv;
+    ray[1] = v[1] * norm_inv;
+    ray[2] = v[2] * norm_inv;
+    if constexpr (kJac) {
+      const P h = select(series, P(T(-1) / T(3)) + a2 * (P(T(1) / T(30)) - a2 / T(840)),
+                         (a * ca_closed - sa) / (a2 * a));
+      const P kk = P(w_cubed) * h / P(t2);
+      const P l = P(minus_w_sq) * sinc;
+      const P kxy = kk * mx * my;
+      const P dv[6] = {s + kk * mx * mx, kxy, kxy, s + kk * my * my, l * mx, l * my};
+      P d_ray_d_m[6];
+      d_normalized_times(ray, norm_inv, dv, d_ray_d_m);
+      k.d_ray_d_uv(d_ray_d_m[0], d_ray_d_m[1], d_ray_d_m[2], d_ray_d_m[3], d_ray_d_m[4],
+                   d_ray_d_m[5], j);
+    }
+    return image_norm2_in_range(rd2) & (a2 < P(pi_sq));
   }
 };
 
