@@ -357,6 +357,17 @@ std::vector<cv::Point3d> opencv_points(Index n, bool pinhole) {
   return out;
 }
 
+/// The pixels of a model's unprojection benchmark (its projections of its benchmark points).
+template <class Model>
+std::vector<cv::Point2d> opencv_pixels(Index n) {
+  fishproj::Points2<double> uv(2, n);
+  fishproj::ValidMask ok(n);
+  fishproj::project_points(make_camera<Model>(), make_points<Model>(n), uv, ok);
+  std::vector<cv::Point2d> out(static_cast<std::size_t>(n));
+  for (Index i = 0; i < n; ++i) out[std::size_t(i)] = {uv(0, i), uv(1, i)};
+  return out;
+}
+
 void BM_OpenCvFisheyeProjectPoints(benchmark::State& state) {
   const auto points = opencv_points(state.range(0), false);
   std::vector<cv::Point2d> uv;
@@ -413,6 +424,23 @@ void BM_OpenCvOmnidirProjectPointsDistorted(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_OpenCvOmnidirProjectPointsDistorted)->ArgName("n")->Arg(kBatch);
+
+/// cv::omnidir::undistortPoints of the pixels that UnprojectBatch<Omni,double> unprojects (the
+/// Omnidirectional camera's projections of its benchmark points), to normalised coordinates.
+void BM_OpenCvOmnidirUndistortPoints(benchmark::State& state) {
+  const auto e = model_extras<fishproj::Omnidirectional<double>>();
+  const auto uv = opencv_pixels<fishproj::Omnidirectional<double>>(state.range(0));
+  const cv::Matx14d d(e[1], e[2], e[3], e[4]);
+  const cv::Mat distorted(uv, false);
+  cv::Mat undistorted;
+  for (auto _ : state) {
+    cv::omnidir::undistortPoints(distorted.reshape(2, 1), undistorted, opencv_k(), d, e[0],
+                                 cv::Matx33d::eye());
+    clobber(undistorted.data);
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_OpenCvOmnidirUndistortPoints)->ArgName("n")->Arg(kBatch);
 #endif
 
 /// cv::projectPoints with the distortion of the PinholeRadTan camera benchmarked above.
@@ -428,6 +456,21 @@ void BM_OpenCvProjectPointsRadTan(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_OpenCvProjectPointsRadTan)->ArgName("n")->Arg(kBatch);
+
+/// cv::undistortPoints (its default: 5 fixed-point steps, no convergence test) of the pixels
+/// that UnprojectBatch<RadTan,double> unprojects.
+void BM_OpenCvUndistortPointsRadTan(benchmark::State& state) {
+  const auto e = model_extras<fishproj::PinholeRadTan<double>>();
+  const std::vector<double> d(e.begin(), e.end());
+  const auto uv = opencv_pixels<fishproj::PinholeRadTan<double>>(state.range(0));
+  std::vector<cv::Point2d> undistorted;
+  for (auto _ : state) {
+    cv::undistortPoints(uv, undistorted, opencv_k(), d);
+    clobber(undistorted.data());
+  }
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+BENCHMARK(BM_OpenCvUndistortPointsRadTan)->ArgName("n")->Arg(kBatch);
 
 void BM_OpenCvProjectPoints(benchmark::State& state) {
   const auto points = opencv_points(state.range(0), true);
