@@ -2,7 +2,7 @@
 # the machine it runs on (-O3 -march=native on this target only, never on fishproj itself).
 find_package(benchmark REQUIRED)
 find_package(Ceres 2.0 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn objdetect)
 find_package(OpenCV QUIET COMPONENTS ccalib)
 
 file(GLOB FISHPROJ_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
@@ -13,6 +13,6 @@ target_include_directories(fishproj_benchmarks SYSTEM PRIVATE ${OpenCV_INCLUDE_D
 target_link_libraries(fishproj_benchmarks PRIVATE fishproj::fishproj fishproj_dev_flags
                       benchmark::benchmark benchmark::benchmark_main Ceres::ceres ${OpenCV_LIBS})
 target_compile_options(fishproj_benchmarks PRIVATE -O3 -march=native)
-# bench_pipeline.cpp: the converted BlazePose models of scripts/setup_models.sh.
+# bench_pipeline.cpp, bench_detect.cpp: the converted BlazePose models of scripts/setup_models.sh.
 target_compile_definitions(fishproj_benchmarks PRIVATE
                            FISHPROJ_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Fetches the BlazePose GHUM 3D landmark models (npm package @mediapipe/pose, Apache-2.0) and
-# converts them to ONNX for OpenCV DNN:
-#   DIR/blazepose_lite.onnx, DIR/blazepose_full.onnx, DIR/blazepose_heavy.onnx
+# Fetches the BlazePose GHUM 3D landmark models and the BlazePose person detector (npm package
+# @mediapipe/pose, Apache-2.0) and converts them to ONNX for OpenCV DNN:
+#   DIR/blazepose_lite.onnx, DIR/blazepose_full.onnx, DIR/blazepose_heavy.onnx,
+#   DIR/blazepose_detector.onnx (pose_detection.tflite, cut out of the package's
+#   pose_solution_packed_assets.data at the byte range its loader script names)
 #   DIR/cache/mediapipe-pose-VERSION.tgz (the npm tarball) and the .tflite files taken from it
 # DIR is models/ at the repository root unless --dir DIR is given. Idempotent: a tarball with
 # the expected SHA-256 is not fetched again, and a model newer than its .tflite and the
@@ -14,7 +16,7 @@ while (($#)); do
   case "$1" in
     --dir) [ $# -ge 2 ] || { echo "setup_models: --dir needs a folder" >&2; exit 2; }
            dir="$2"; shift 2 ;;
-    -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,13p' "$0"; exit 0 ;;
     *) echo "setup_models: unknown argument '$1' (usage: setup_models.sh [--dir DIR])" >&2
        exit 2 ;;
   esac
@@ -68,4 +70,37 @@ for variant in lite full heavy; do
       --output Identity=landmarks --output Identity_1=presence \
       --output Identity_4=world_landmarks
 done
+# The person detector: pose_detection.tflite lies inside pose_solution_packed_assets.data, at
+# the "start" .. "end" bytes its entry in pose_solution_packed_assets_loader.js gives.
+tflite="$cache/pose_detection.tflite"
+onnx="$dir/blazepose_detector.onnx"
+if [ ! -s "$tflite" ] || [ "$tflite" -ot "$cache/$tarball" ]; then
+  tmp="$(mktemp -d "$cache/assets.XXXXXX")"
+  tar -xzf "$cache/$tarball" -C "$tmp" --strip-components=1 \
+      package/pose_solution_packed_assets.data package/pose_solution_packed_assets_loader.js
+  "$python" - "$tmp/pose_solution_packed_assets_loader.js" \
+      "$tmp/pose_solution_packed_assets.data" "$tflite.tmp" <<'PY'
+import re, sys
+loader, data, out = sys.argv[1:]
+text = open(loader, encoding="utf-8").read()
+m = re.search(r'"filename"\s*:\s*"[^"]*/pose_detection\.tflite"\s*,\s*"start"\s*:\s*(\d+)\s*,'
+              r'\s*"end"\s*:\s*(\d+)', text)
+if m is None:
+    sys.exit(f"setup_models: {loader} names no pose_detection.tflite")
+start, end = int(m.group(1)), int(m.group(2))
+blob = open(data, "rb").read()
+if not 0 <= start < end <= len(blob) or blob[start + 4:start + 8] != b"TFL3":
+    sys.exit(f"setup_models: bytes {start}..{end} of {data} ({len(blob)} bytes) are not a "
+             "TFLite model")
+open(out, "wb").write(blob[start:end])
+PY
+  rm -rf "$tmp"
+  mv "$tflite.tmp" "$tflite"
+fi
+if [ ! -s "$onnx" ] || [ ! "$onnx" -nt "$tflite" ] \
+     || [ ! "$onnx" -nt "$root/tools/tflite_to_onnx.py" ] \
+     || [ ! "$onnx" -nt "$root/tools/tflite_model.py" ]; then
+  "$python" "$root/tools/tflite_to_onnx.py" "$tflite" "$onnx" --input input_1=input \
+      --output Identity=regressors --output Identity_1=scores
+fi
 echo "setup_models: models in $dir"

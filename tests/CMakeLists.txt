@@ -104,3 +104,31 @@ if(TARGET test_detect)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc objdetect dnn)
   target_link_libraries(test_detect PRIVATE ${OpenCV_LIBS})
 endif()
+
+# The frame streams of examples/common/stream.hpp: oneTBB, and OpenCV's videoio for the videos.
+if(TARGET test_stream)
+  find_package(TBB REQUIRED)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs objdetect videoio dnn)
+  target_link_libraries(test_stream PRIVATE TBB::tbb ${OpenCV_LIBS})
+  target_compile_definitions(test_stream PRIVATE
+    FISHPROJ_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
+endif()
+
+# The BlazePose person detector (models/blazepose_detector.onnx of scripts/setup_models.sh) and
+# the user-given ONNX detector, on a tiny YOLO-style model written at build time by
+# tests/python/make_tiny_detector.py.
+if(TARGET test_detect_blazepose)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc objdetect dnn)
+  target_link_libraries(test_detect_blazepose PRIVATE ${OpenCV_LIBS})
+  set(_tiny_detector ${CMAKE_CURRENT_BINARY_DIR}/tiny_detector.onnx)
+  add_custom_command(OUTPUT ${_tiny_detector}
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/make_tiny_detector.py
+            ${_tiny_detector}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/make_tiny_detector.py
+    COMMENT "Writing the tiny ONNX detector of test_detect_blazepose")
+  add_custom_target(test_detect_blazepose_model DEPENDS ${_tiny_detector})
+  add_dependencies(test_detect_blazepose test_detect_blazepose_model)
+  target_compile_definitions(test_detect_blazepose PRIVATE
+    FISHPROJ_MODEL_DIR="${PROJECT_SOURCE_DIR}/models"
+    FISHPROJ_TINY_DETECTOR="${_tiny_detector}")
+endif()

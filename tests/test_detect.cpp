@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "detect_scene.hpp"
 #include "detector.hpp"
 #include "lenses.hpp"
 
@@ -20,66 +21,9 @@ using fishproj::examples::Detection;
 using fishproj::examples::DetectOptions;
 using fishproj::examples::DetectViews;
 
-const char* kPhoto = "/usr/share/doc/opencv-doc/examples/data/basketball1.png";
-
-const fishproj::examples::Lens& lens() { return fishproj::examples::lens("mv_2p4mp_195"); }
-Eigen::Vector2i image_size() { return {lens().width, lens().height}; }
-
-/// The photo (640 x 480) as a pinhole camera of 60 deg horizontal field of view (its true one
-/// is not known; 60 deg makes the full-view person 40 deg tall, 2.4 m away for 1.75 m).
-fishproj::Pinhole<double> photo_camera() {
-  const double f = 320 / std::tan(30 * M_PI / 180);
-  return fishproj::Pinhole<double>(Eigen::Vector4d(f, f, 319.5, 239.5));
-}
-
-/// The photo's axis turned 45 deg to the left of the fisheye's, without roll.
-Eigen::Matrix3d R_fish_photo() {
-  const double a = -45 * M_PI / 180;
-  return fishproj::look_at(Eigen::Vector3d(std::sin(a), 0, std::cos(a))).transpose();
-}
-
-struct Scene {
-  cv::Mat fisheye;         // RGB
-  std::vector<Box> truth;  // fisheye pixels
-};
-
-/// The fisheye image: every fisheye pixel samples the photo along its ray (the library's warp,
-/// the whole lens as the "crop" of the photo); the people's boxes, read off the photo by eye
-/// (full view on the left, head to shoes; close-up on the right, cut by the photo's border),
-/// carried into the fisheye as the photo were a view of it.
-const Scene& scene() {
-  static const Scene s = [] {
-    Scene out;
-    const cv::Mat bgr = cv::imread(kPhoto, cv::IMREAD_COLOR);
-    if (bgr.empty()) {
-      throw std::runtime_error(std::string("missing ") + kPhoto +
-                               " (opencv-doc; bash scripts/setup.sh)");
-    }
-    cv::Mat rgb;
-    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-    fishproj::CropCamera<double> fish;
-    fish.camera = lens().camera();
-    fish.R_crop_cam = R_fish_photo();
-    fish.width = lens().width;
-    fish.height = lens().height;
-    fishproj::WarpOptions warp;
-    warp.anti_alias = fishproj::AntiAlias::kSupersample;
-    const auto img = fishproj::warp_crop(fishproj::interop::view<const std::uint8_t>(rgb), fish,
-                                         photo_camera(), warp);
-    out.fisheye = fishproj::interop::to_mat(img.view()).clone();
-    fishproj::CropCamera<double> photo;
-    photo.camera = photo_camera();
-    photo.R_crop_cam = R_fish_photo().transpose();
-    photo.width = 640;
-    photo.height = 480;
-    for (const Box& b : {Box{28, 74, 144, 405.5}, Box{430, 18, 209.5, 461.5}}) {
-      out.truth.push_back(
-          *fishproj::view_box_to_input(photo, lens().camera(), image_size(), b, 64));
-    }
-    return out;
-  }();
-  return s;
-}
+using fishproj::test_detect::image_size;
+using fishproj::test_detect::lens;
+using fishproj::test_detect::scene;
 
 /// Which true boxes a detection matches with IoU > 0.5.
 std::vector<bool> found(const std::vector<Detection>& detections) {

@@ -160,9 +160,132 @@ class Tensor:
                                     "which this reader does not know")
         self.type_name, self.dtype = TENSOR_TYPES[type_code]
         self.data = data  # numpy array of `shape` or None (a computed tensor)
+        # Sparsity where the file stores the tensor sparse (data is then its dense value).
+        self.sparsity = None
 
     def __repr__(self):
         return f"Tensor({self.index}, '{self.name}', {self.shape}, {self.type_name})"
+
+
+class Sparsity:
+    """A tensor's SparsityParameters: traversal_order (the dense dimensions in the order the
+    values are stored, then the block dimensions), block_map (the dense dimension each block
+    dimension divides) and per traversed dimension a DimensionMetadata: ("DENSE", dense_size)
+    or ("SPARSE_CSR", array_segments, array_indices)."""
+
+    def __init__(self, traversal_order, block_map, dim_metadata):
+        self.traversal_order = [int(d) for d in traversal_order]
+        self.block_map = [int(d) for d in block_map]
+        self.dim_metadata = dim_metadata
+
+    def __repr__(self):
+        dims = [m[0] if m[0] == "SPARSE_CSR" else f"DENSE {m[1]}" for m in self.dim_metadata]
+        return (f"Sparsity(traversal_order={self.traversal_order}, block_map={self.block_map}, "
+                f"dims={dims})")
+
+
+# SparseIndexVector (schema.fbs union): Int32Vector 1, Uint16Vector 2, Uint8Vector 3, each a
+# table whose field 0 is `values`.
+_INDEX_VECTORS = {1: np.int32, 2: np.uint16, 3: np.uint8}
+
+
+def read_sparsity(table, name):
+    """The SparsityParameters table of tensor `name`."""
+    # SparsityParameters: 0 traversal_order, 1 block_map, 2 dim_metadata.
+    # DimensionMetadata: 0 format (0 DENSE, 1 SPARSE_CSR), 1 dense_size, 2 array_segments_type,
+    # 3 array_segments, 4 array_indices_type, 5 array_indices (unions take two fields).
+    traversal = table.scalar_vector(0, np.int32)
+    block_map = table.scalar_vector(1, np.int32)
+    dims = []
+    for k, m in enumerate(table.table_vector(2)):
+        fmt = m.scalar(0, "b", 0)
+        if fmt == 0:
+            dims.append(("DENSE", int(m.scalar(1, "i", 0))))
+            continue
+        if fmt != 1:
+            raise TFLiteFormatError(f"sparse tensor '{name}': dimension {k} has format {fmt} "
+                                    "(DENSE 0 and SPARSE_CSR 1 are known)")
+        arrays = []
+        for type_field, what in ((2, "array_segments"), (4, "array_indices")):
+            kind = m.scalar(type_field, "B", 0)
+            vec = m.table(type_field + 1)
+            if kind not in _INDEX_VECTORS or vec is None:
+                raise TFLiteFormatError(f"sparse tensor '{name}': dimension {k} is SPARSE_CSR "
+                                        f"without {what} (index vector type {kind})")
+            arrays.append(vec.scalar_vector(0, _INDEX_VECTORS[kind]).astype(np.int64))
+        dims.append(("SPARSE_CSR", arrays[0], arrays[1]))
+    return Sparsity(traversal, block_map, dims)
+
+
+def densify(values, shape, sparsity, name="tensor"):
+    """The dense array of `shape` that the sparse encoding (values, sparsity) stands for, as
+    TFLite's DENSIFY computes it; elements not stored are zero.
+
+    The stored dimensions are the n dense dimensions followed by one block dimension per entry
+    of block_map (dense dimension block_map[j] is split into blocks; block dimension n + j
+    indexes inside a block); traversal_order lists them in storage order. Walking the levels
+    in that order, a DENSE level of size s turns each parent position p into p * s + i for
+    i < s (index i); a SPARSE_CSR level turns p into the positions array_segments[p] ..
+    array_segments[p + 1] - 1, whose indices are array_indices at those positions. The
+    positions of the last level index `values`."""
+    shape = tuple(int(d) for d in shape)
+    n, blocks = len(shape), sparsity.block_map
+    levels = n + len(blocks)
+    order = sparsity.traversal_order
+
+    def fail(why):
+        raise TFLiteFormatError(f"sparse tensor '{name}' of shape {shape}: {why}")
+
+    if sorted(order) != list(range(levels)) or len(sparsity.dim_metadata) != levels:
+        fail(f"traversal_order {order} and {len(sparsity.dim_metadata)} dimension metadata for "
+             f"{n} dimensions and {len(blocks)} blocks")
+    if any(not 0 <= d < n for d in blocks) or len(set(blocks)) != len(blocks):
+        fail(f"block_map {blocks}")
+    pos = np.zeros(1, np.int64)
+    index = {}  # stored dimension -> per leaf-so-far its index
+    for level, dim in enumerate(order):
+        meta = sparsity.dim_metadata[level]
+        if meta[0] == "DENSE":
+            size = meta[1]
+            if size < 0:
+                fail(f"dense_size {size} at level {level}")
+            parent = np.repeat(np.arange(pos.size), size)
+            idx = np.tile(np.arange(size, dtype=np.int64), pos.size)
+            pos = pos[parent] * size + idx
+        else:
+            segments, indices = meta[1], meta[2]
+            if pos.size and (pos.max() + 1 >= segments.size):
+                fail(f"array_segments of {segments.size} entries at level {level} for position "
+                     f"{pos.max()}")
+            start, stop = segments[pos], segments[pos + 1]
+            counts = stop - start
+            if np.any(counts < 0) or (stop.size and stop.max() > indices.size):
+                fail(f"array_segments at level {level} are not increasing within the "
+                     f"{indices.size} indices")
+            parent = np.repeat(np.arange(pos.size), counts)
+            offsets = np.arange(parent.size) - np.repeat(np.cumsum(counts) - counts, counts)
+            pos = start[parent] + offsets
+            idx = indices[pos]
+        for d in index:
+            index[d] = index[d][parent]
+        index[dim] = idx
+    if pos.size and pos.max() >= values.size:
+        fail(f"{values.size} stored values, the encoding reads value {pos.max()}")
+    coords = []
+    for d in range(n):
+        c = index[d]
+        if d in blocks:
+            j = blocks.index(d)
+            block_meta = sparsity.dim_metadata[order.index(n + j)]
+            if block_meta[0] != "DENSE":
+                fail(f"block dimension {n + j} is not DENSE")
+            c = c * block_meta[1] + index[n + j]
+        if c.size and (c.min() < 0 or c.max() >= shape[d]):
+            fail(f"an index {c.max()} on dimension {d} of size {shape[d]}")
+        coords.append(c)
+    dense = np.zeros(shape, values.dtype)
+    dense[tuple(coords)] = values[pos]
+    return dense
 
 
 class Operator:
@@ -300,15 +423,24 @@ def _read_model(path_or_bytes):
         name = t.string(3)
         shape = t.scalar_vector(0, np.int32)
         type_code = t.scalar(1, "b", 0)
-        if t.has(6):
-            raise TFLiteFormatError(f"tensor '{name}' is sparse (needs DENSIFY), "
-                                    "which this reader does not read")
         bi = t.scalar(2, "I", 0)
         if bi >= len(buffers):
             raise TFLiteFormatError(f"tensor '{name}' names buffer {bi} of {len(buffers)}")
         raw = buffers[bi] if bi > 0 else None
         tensor = Tensor(i, name, shape, type_code, None)
-        if raw is not None and len(raw) > 0:
+        if t.has(6):
+            sparsity = read_sparsity(t.table(6), name)
+            if raw is None or len(raw) == 0:
+                raise TFLiteFormatError(f"sparse tensor '{name}' has no data")
+            itemsize = np.dtype(tensor.dtype).itemsize
+            if len(raw) % itemsize:
+                raise TFLiteFormatError(f"sparse tensor '{name}' has {len(raw)} bytes of data, "
+                                        f"not a whole number of {tensor.type_name} values")
+            values = np.frombuffer(raw, dtype=np.dtype(tensor.dtype).newbyteorder("<")
+                                   ).astype(tensor.dtype)
+            tensor.data = densify(values, tensor.shape, sparsity, name)
+            tensor.sparsity = sparsity
+        elif raw is not None and len(raw) > 0:
             expected = int(np.prod(shape, dtype=np.int64)) * np.dtype(tensor.dtype).itemsize
             if len(raw) != expected:
                 raise TFLiteFormatError(f"tensor '{name}' of shape {tuple(shape)} "

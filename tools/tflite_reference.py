@@ -188,6 +188,32 @@ def ref_logistic(it, op):
     it.set(op, 1.0 / (1.0 + np.exp(-it.get(op.inputs[0]))))
 
 
+@reference("DENSIFY")
+def ref_densify(it, op):
+    # The reader gives a sparse constant its dense value (tflite_model.densify).
+    it.set(op, it.get(op.inputs[0]))
+
+
+@reference("DEPTH_TO_SPACE")
+def ref_depth_to_space(it, op):
+    # Output pixel (h * b + i, w * b + j), channel c = input pixel (h, w), channel
+    # (i * b + j) * C_out + c.
+    x = it.get(op.inputs[0])
+    n, h, w, c = x.shape
+    b = op.opt_int(0, 0)
+    if b < 1 or c % (b * b):
+        raise ReferenceError(f"operator {op.index} (DEPTH_TO_SPACE): block_size {b} on {c}")
+    y = x.reshape(n, h, w, b, b, c // (b * b)).transpose(0, 1, 3, 2, 4, 5)
+    it.set(op, y.reshape(n, h * b, w * b, c // (b * b)))
+
+
+@reference("CONCATENATION")
+def ref_concatenation(it, op):
+    values = [it.get(i) for i in op.inputs]
+    y = np.concatenate(values, axis=op.opt_int(0, 0))
+    it.set(op, _activation(op, y, op.opt_byte(1)))
+
+
 def run(model, inputs, outputs=None):
     """Runs the model on `inputs` (TFLite input name -> NHWC array); returns a dict of the
     named outputs (all of the model's outputs where `outputs` is None), as float64."""

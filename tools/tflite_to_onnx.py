@@ -10,7 +10,8 @@ Conv): every 4-D activation is kept as NCHW, weights are transposed at conversio
 OHWI -> OIHW, DEPTHWISE_CONV_2D 1HWO -> O1HW), and a Transpose back to NHWC is inserted only
 where a 4-D tensor is reshaped to another rank with more than one pixel (the flattened order
 differs) or a 4-D tensor is a graph output (it keeps TFLite's NHWC shape). Constants (weights,
-and DEQUANTIZE of float16 weights) are folded into float32 initializers.
+DEQUANTIZE of float16 weights, and DENSIFY of sparse weights, which the reader densifies) are
+folded into float32 initializers.
 
 Only the operators whose outputs the kept graph outputs need are converted; an operator or
 option this converter does not know fails the conversion with its name. Each operator is one
@@ -347,6 +348,47 @@ def convert_reshape(ctx, op):
     if len(out_shape) == 4:
         y = ctx.node("Transpose", [y], "to_nchw", perm=[0, 3, 1, 2])
     ctx.set_output(op, y, len(out_shape) == 4)
+
+
+@converter("DENSIFY")
+def convert_densify(ctx, op):
+    # The reader densifies sparse constants (tflite_model.densify), so DENSIFY of a constant
+    # folds into its dense value; TFLite densifies only constants too.
+    if op.inputs[0] not in ctx.const:
+        raise ConversionError(f"{describe(op)}: input '{ctx.tensor(op.inputs[0]).name}' is not "
+                              "a constant")
+    ctx.const[op.outputs[0]] = ctx.const[op.inputs[0]]
+
+
+@converter("DEPTH_TO_SPACE")
+def convert_depth_to_space(ctx, op):
+    # DepthToSpaceOptions: 0 block_size. TFLite's order (output pixel (h * b + i, w * b + j),
+    # channel c reads input channel (i * b + j) * C_out + c) is ONNX's DCR mode.
+    in_shape = _check_4d_input(ctx, op)
+    b = op.opt_int(0, 0)
+    if b < 1 or in_shape[3] % (b * b) != 0:
+        raise ConversionError(f"{describe(op)}: block_size {b} on {in_shape[3]} channels")
+    ctx.set_output(op, ctx.node("DepthToSpace", [ctx.activation(op.inputs[0])], "d2s",
+                                blocksize=b, mode="DCR"), True)
+
+
+@converter("CONCATENATION", inputs=2)
+def convert_concatenation(ctx, op):
+    # ConcatenationOptions: 0 axis, 1 fused_activation_function.
+    rank = len(ctx.tensor(op.outputs[0]).shape)
+    axis = op.opt_int(0, 0)
+    if not -rank <= axis < rank:
+        raise ConversionError(f"{describe(op)}: axis {axis} of a {rank}-D output")
+    axis %= rank
+    layouts = {bool(ctx.nchw.get(i, False)) for i in op.inputs}
+    if len(layouts) != 1 or any(i not in ctx.name for i in op.inputs):
+        raise ConversionError(f"{describe(op)}: inputs must all be computed tensors of one "
+                              "layout")
+    nchw = layouts.pop()
+    if nchw:
+        axis = [0, 2, 3, 1][axis]  # NHWC axis -> the NCHW axis that holds it
+    y = ctx.node("Concat", [ctx.activation(i) for i in op.inputs], "concat", axis=axis)
+    ctx.set_output(op, _fused_activation(ctx, op, y, op.opt_byte(1)), nchw)
 
 
 def convert(model, input_names=None, output_names=None):

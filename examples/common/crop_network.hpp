@@ -35,6 +35,8 @@
 #include <utility>
 #include <vector>
 
+#include "onnx_model.hpp"
+
 namespace fishproj::examples {
 
 /// BlazePose's 33 body landmarks, in its order.
@@ -62,22 +64,6 @@ inline const std::vector<std::pair<int, int>>& blazepose_bones() {
 inline double sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 
 namespace detail {
-
-inline cv::dnn::Net load_onnx(const std::string& path, const std::string& how_to_make) {
-  if (!std::filesystem::is_regular_file(path)) {
-    throw std::runtime_error("model '" + path + "' not found" +
-                             (how_to_make.empty() ? std::string() : "; " + how_to_make));
-  }
-  try {
-    cv::dnn::Net net = cv::dnn::readNetFromONNX(path);
-    if (net.empty()) throw std::runtime_error("empty network");
-    net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-    net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
-    return net;
-  } catch (const std::exception& e) {
-    throw std::runtime_error("cannot load ONNX model '" + path + "': " + e.what());
-  }
-}
 
 /// The crop as a float32 NCHW [1, 3, H, W] blob, RGB in [0, 1].
 inline cv::Mat to_blob(const ImageView<const std::uint8_t>& crop) {

@@ -213,6 +213,73 @@ def test_auxiliary_landmarks():
     assert np.linalg.norm(lm[37, :2] - lm[16, :2]) < 20
 
 
+# --- the person detector ------------------------------------------------------------------
+
+def detector_input(lo=-1.0, hi=1.0):
+    """basketball1.png (640 x 480) letterboxed into the detector's 224 x 224 input: scale
+    0.35, 28 rows of zeros above and below; returns (NHWC input, 2x3 image -> input map)."""
+    s = 224 / 640
+    a = np.array([[s, 0.0, (s - 1) / 2], [0.0, s, (s - 1) / 2 + 28]])
+    img = c.photo("basketball1.png")
+    lb = cv2.warpAffine(img, a, (224, 224), flags=cv2.INTER_AREA,
+                        borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    x = c.to_input(lb, lo, hi)
+    x[:, :28] = x[:, 196:] = (lo + hi) / 2  # the letterbox bands hold the range's middle (0)
+    return x, a
+
+
+def detector_anchors():
+    """The SSD anchor centres of the detector (input fractions): MediaPipe's pose detection
+    anchors, strides 8, 16, 32 with 2, 2 and 6 anchors per cell (the model's reshapes:
+    28 x 28 x 2, 14 x 14 x 2, 7 x 7 x 6 = 2254)."""
+    out = []
+    for stride, per_cell in ((8, 2), (16, 2), (32, 6)):
+        f = 224 // stride
+        for y in range(f):
+            for x in range(f):
+                out += [((x + 0.5) / f, (y + 0.5) / f)] * per_cell
+    return np.array(out)
+
+
+def test_detector_agrees_with_reference_on_photo_and_noise():
+    model = tm.read_model(c.model_path(os.path.join("cache", "pose_detection.tflite")))
+    net = cv2.dnn.readNetFromONNX(c.model_path("blazepose_detector.onnx"))
+    x_photo, _ = detector_input()
+    noise = np.random.RandomState(8).uniform(-1, 1, (1, 224, 224, 3)).astype(F32)
+    for x in (x_photo, noise):
+        r = ref.run(model, {"input_1": x})
+        net.setInput(np.ascontiguousarray(x.transpose(0, 3, 1, 2)))
+        boxes, scores = net.forward(["regressors", "scores"])
+        assert boxes.shape == (1, 2254, 12) and scores.shape == (1, 2254, 1)
+        # float32 through about 80 layers against float64: measured up to 2.7e-6 of the
+        # largest value (regressors 1.8e-3 at 669 px on the photo); 2e-5 leaves a 7x margin.
+        for got, expected in ((boxes, r["Identity"]), (scores, r["Identity_1"])):
+            tol = 2e-5 * max(np.abs(expected).max(), 1.0)
+            assert np.abs(got - expected).max() <= tol
+
+
+def test_detector_finds_the_left_person_of_the_photo():
+    x, a = detector_input()
+    net = cv2.dnn.readNetFromONNX(c.model_path("blazepose_detector.onnx"))
+    net.setInput(np.ascontiguousarray(x.transpose(0, 3, 1, 2)))
+    boxes, scores = net.forward(["regressors", "scores"])
+    best = int(np.argmax(scores[0, :, 0]))
+    assert sigmoid(scores[0, best, 0]) > 0.8  # measured 0.885
+    anchor = detector_anchors()[best] * 224
+    # Keypoints 0 (hip centre) and 1 (on the body's circle) in input pixels, offsets from the
+    # anchor; back to photo pixels through the letterbox.
+    kp = boxes[0, best, 4:8].reshape(2, 2) + anchor
+    photo_kp = (kp - a[:, 2]) / a[0, 0]
+    x0, y0, x1, y1 = c.PERSON_BOX
+    hip, circle = photo_kp
+    assert x0 < hip[0] < x1 and (y0 + y1) / 2 - 80 < hip[1] < (y0 + y1) / 2 + 80
+    # The circle point lies above the hip (the person stands), its radius about half his
+    # height (measured 169 px of 425).
+    radius = np.linalg.norm(circle - hip)
+    assert circle[1] < hip[1] - 0.9 * radius
+    assert 0.3 * (y1 - y0) < radius < 0.6 * (y1 - y0)
+
+
 # --- the converter on small models ---------------------------------------------------------
 
 RNG = np.random.RandomState(3)
@@ -226,6 +293,55 @@ def weights(*shape):
 def conv_options(padding, stride, activation=0, dilation=(1, 1)):
     return {0: ("b", padding), 1: ("i", stride[1]), 2: ("i", stride[0]), 3: ("b", activation),
             4: ("i", dilation[1]), 5: ("i", dilation[0])}
+
+
+def sparse_weights(shape, block, keep):
+    """Random weights of `shape` whose blocks of `block` are each zero with probability
+    1 - keep (at least one block kept and one zeroed)."""
+    grid = tuple(d // k for d, k in zip(shape, block))
+    mask = RNG.rand(*grid) < keep
+    mask.flat[0], mask.flat[-1] = True, False
+    for axis, k in enumerate(block):
+        mask = np.repeat(mask, k, axis=axis)
+    return weights(*shape) * mask
+
+
+def csr_encode(dense, traversal, block_map, block_sizes, formats, index_dtype):
+    """TFLite's sparse encoding of `dense`, written level by level (independently of the
+    reader's decoder): the stored dimensions are dense's dimensions, dimension block_map[j]
+    counted in blocks of block_sizes[j], then one dimension per block (its offset inside the
+    block); traversal_order orders them. A SPARSE_CSR level keeps the children whose subtree
+    holds a non-zero value. Returns (values, sparsity) as tb.build takes them."""
+    n = dense.ndim
+    expanded_shape = [dense.shape[d] // block_sizes[block_map.index(d)] if d in block_map
+                      else dense.shape[d] for d in range(n)] + list(block_sizes)
+    expanded = np.zeros(expanded_shape, dense.dtype)
+    for idx in np.ndindex(*expanded_shape):
+        coord = list(idx[:n])
+        for j, d in enumerate(block_map):
+            coord[d] = idx[d] * block_sizes[j] + idx[n + j]
+        expanded[idx] = dense[tuple(coord)]
+    t = expanded.transpose(traversal)
+    nodes = [()]
+    dims = []
+    for level, fmt in enumerate(formats):
+        size = t.shape[level]
+        if fmt == "DENSE":
+            nodes = [node + (i,) for node in nodes for i in range(size)]
+            dims.append(("DENSE", size))
+            continue
+        segments, indices, children = [0], [], []
+        for node in nodes:
+            for i in range(size):
+                if np.any(t[node + (i,)] != 0):
+                    children.append(node + (i,))
+                    indices.append(i)
+            segments.append(len(indices))
+        nodes = children
+        dims.append(("SPARSE_CSR", np.array(segments, index_dtype),
+                     np.array(indices, index_dtype)))
+    values = np.array([t[node] for node in nodes], dense.dtype)
+    return values, (traversal, block_map, dims)
 
 
 def single_op_model(case):
@@ -275,6 +391,31 @@ def single_op_model(case):
                 ("y", (1, 396), F32, None)], [
             tb.Op(22, [0, 1], [2], "ReshapeOptions", {0: ("[i]", [1, 396])}),
             tb.Op(14, [2], [3])]
+    if case == "densify_dequantize_conv":
+        # A float16 block-sparse filter (OHWI, 2 x 2 blocks over O and I, 1 x 1 taps as in
+        # the BlazePose detector's, half the blocks zero) densified, dequantized, convolved.
+        w = sparse_weights((6, 1, 1, 4), (2, 1, 1, 2), 0.5)
+        values, sparsity = csr_encode(w.astype(np.float16), [0, 1, 2, 3, 4, 5], [0, 3], [2, 2],
+                                      ["DENSE", "DENSE", "DENSE", "SPARSE_CSR", "DENSE",
+                                       "DENSE"], np.uint8)
+        return [x, ("w", (6, 1, 1, 4), np.float16, values, sparsity),
+                ("wd", (6, 1, 1, 4), np.float16, None), ("wf", (6, 1, 1, 4), F32, None),
+                ("b", (6,), F32, weights(6)), ("y", (1, 9, 11, 6), F32, None)], [
+            tb.Op(124, [1], [2]), tb.Op(6, [2], [3]),
+            tb.Op(3, [0, 3, 4], [5], "Conv2DOptions", conv_options(0, (1, 1)))]
+    if case == "depth_to_space":
+        return [x, ("y", (1, 18, 22, 1), F32, None)], [
+            tb.Op(5, [0], [1], "DepthToSpaceOptions", {0: ("i", 2)})]
+    if case == "concat_channels":
+        return [x, ("s", (1, 9, 11, 4), F32, None), ("y", (1, 9, 11, 8), F32, None)], [
+            tb.Op(14, [0], [1]),
+            tb.Op(2, [1, 0], [2], "ConcatenationOptions", {0: ("i", 3), 1: ("b", 0)})]
+    if case == "concat_rows_after_reshape_relu":
+        return [x, ("shape", (3,), np.int32, [1, 99, 4]), ("r", (1, 99, 4), F32, None),
+                ("s", (1, 99, 4), F32, None), ("y", (1, 198, 4), F32, None)], [
+            tb.Op(22, [0, 1], [2], "ReshapeOptions", {0: ("[i]", [1, 99, 4])}),
+            tb.Op(14, [2], [3]),
+            tb.Op(2, [2, 3], [4], "ConcatenationOptions", {0: ("i", -2), 1: ("b", 1)})]
     if case == "output_4d":
         return [x, ("c", (1, 9, 11, 4), F32, weights(1, 9, 11, 4)),
                 ("y", (1, 9, 11, 4), F32, None)], [
@@ -285,7 +426,8 @@ def single_op_model(case):
 CASES = ["conv_same_stride2_relu6", "conv_valid_dilated_relu", "depthwise_multiplier2",
          "add_constant_channels_relu_n1", "add_constant_pixel_broadcast", "pad_asymmetric",
          "resize_half_pixel", "resize_align_corners", "resize_asymmetric", "maxpool_same",
-         "maxpool_valid", "reshape_pixels_then_logistic", "output_4d"]
+         "maxpool_valid", "reshape_pixels_then_logistic", "output_4d", "densify_dequantize_conv",
+         "depth_to_space", "concat_channels", "concat_rows_after_reshape_relu"]
 
 
 def build_single(case):
@@ -325,6 +467,94 @@ def test_reader_reads_what_the_builder_wrote():
     assert model.tensors[1].data.shape == (1, 3, 3, 8)
 
 
+# --- sparse tensors ---------------------------------------------------------------------
+
+def sparse_model(dense, traversal, block_map, block_sizes, formats, index_dtype):
+    values, sparsity = csr_encode(dense, traversal, block_map, block_sizes, formats,
+                                  index_dtype)
+    tensors = [("w", dense.shape, F32, values, sparsity), ("y", dense.shape, F32, None)]
+    return tb.build(tensors, [tb.Op(124, [0], [1])], [], [1]), values
+
+
+SPARSE_CASES = {
+    # name: (shape, block shape, traversal_order, block_map, block_sizes, formats, index type)
+    "csr_rows": ((6, 10), (1, 1), [0, 1], [], [], ["DENSE", "SPARSE_CSR"], np.uint8),
+    "csr_columns_first": ((6, 10), (1, 1), [1, 0], [], [], ["DENSE", "SPARSE_CSR"], np.int32),
+    "both_sparse": ((6, 10), (1, 1), [0, 1], [], [], ["SPARSE_CSR", "SPARSE_CSR"], np.uint16),
+    "blocks_2x5": ((6, 10), (2, 5), [0, 1, 2, 3], [0, 1], [2, 5],
+                   ["DENSE", "SPARSE_CSR", "DENSE", "DENSE"], np.uint8),
+    "blocks_one_axis_4d": ((4, 1, 3, 8), (1, 1, 1, 4), [0, 1, 2, 3, 4], [3], [4],
+                           ["DENSE", "DENSE", "DENSE", "SPARSE_CSR", "DENSE"], np.int32),
+    "detector_filter": ((16, 1, 1, 24), (1, 1, 1, 1), [0, 1, 2, 3], [], [],
+                        ["DENSE", "DENSE", "DENSE", "SPARSE_CSR"], np.uint8),
+}
+
+
+@pytest.mark.parametrize("case", sorted(SPARSE_CASES))
+def test_sparse_tensor_densifies_to_the_numpy_original(case):
+    shape, block, traversal, block_map, sizes, formats, index_dtype = SPARSE_CASES[case]
+    RNG.seed(sum(case.encode()))
+    dense = sparse_weights(shape, block, 0.4)
+    data, values = sparse_model(dense, traversal, block_map, sizes, formats, index_dtype)
+    model = tm.read_model(data)
+    w = model.tensors[0]
+    assert w.sparsity is not None and w.sparsity.traversal_order == traversal
+    # Fewer values stored than the dense tensor has (the encoding is sparse) and every
+    # non-zero among them; the densified tensor is the original, bit for bit.
+    assert values.size < dense.size and np.count_nonzero(values) == np.count_nonzero(dense)
+    np.testing.assert_array_equal(w.data, dense)
+    assert w.data.dtype == np.float32
+    # DENSIFY through the reference gives it too (the converter's folding of it into a
+    # convolution filter is the small model "densify_dequantize_conv").
+    np.testing.assert_array_equal(ref.run(model, {})["y"], dense)
+
+
+def test_detector_sparsity_has_the_tested_layout():
+    # The detector's 38 sparse filters use one of the layouts tested above: OHWI, rows dense,
+    # the input channels SPARSE_CSR (75 % zero), no blocks.
+    model = tm.read_model(c.model_path(os.path.join("cache", "pose_detection.tflite")))
+    sparse = [t for t in model.tensors if t.sparsity is not None]
+    assert len(sparse) == 38
+    for t in sparse:
+        sp = t.sparsity
+        assert sp.traversal_order == [0, 1, 2, 3] and sp.block_map == []
+        assert [d[0] for d in sp.dim_metadata] == ["DENSE", "DENSE", "DENSE", "SPARSE_CSR"]
+        assert 0.2 < np.count_nonzero(t.data) / t.data.size <= 0.25
+
+
+@pytest.mark.parametrize("damage", ["segments_past_indices", "index_past_dimension",
+                                    "too_few_values", "bad_traversal", "bad_format"])
+def test_corrupt_sparsity_fails_with_the_readers_error(damage):
+    RNG.seed(5)
+    dense = sparse_weights((6, 10), (1, 1), 0.4)
+    values, (traversal, block_map, dims) = csr_encode(dense, [0, 1], [], [],
+                                                      ["DENSE", "SPARSE_CSR"], np.int32)
+    segments, indices = dims[1][1].copy(), dims[1][2].copy()
+    if damage == "segments_past_indices":
+        segments[-1] += 3
+    elif damage == "index_past_dimension":
+        indices[0] = 10
+    elif damage == "too_few_values":
+        values = values[:-1]
+    elif damage == "bad_traversal":
+        traversal = [0, 0]
+    dims = [dims[0], ("SPARSE_CSR", segments, indices)]
+    tensors = [("w", (6, 10), F32, values, (traversal, block_map, dims)),
+               ("y", (6, 10), F32, None)]
+    data = bytearray(tb.build(tensors, [tb.Op(124, [0], [1])], [], [1]))
+    if damage == "bad_format":
+        # The second DimensionMetadata's format byte (SPARSE_CSR 1; DENSE 0 is the default and
+        # not written) set to 7, found through the reader's tables.
+        model_table = tm._Table(bytes(data), int.from_bytes(data[:4], "little"))
+        t = model_table.table_vector(2)[0].table_vector(0)[0]
+        dm = t.table(6).table_vector(2)[1]
+        pos = dm._field_pos(0)
+        assert pos is not None
+        data[pos] = 7
+    with pytest.raises(tm.TFLiteFormatError, match="sparse tensor 'w'"):
+        tm.read_model(bytes(data))
+
+
 def unknown_op_model(code, custom=""):
     tensors = [("x", (1, 4, 4, 2), F32, None), ("t", (1, 4, 4, 2), F32, None),
                ("y", (1, 4, 4, 2), F32, None)]
@@ -332,7 +562,7 @@ def unknown_op_model(code, custom=""):
     return tb.build(tensors, ops, [0], [2])
 
 
-@pytest.mark.parametrize("code,custom,name", [(28, "", "TANH"), (5, "", "DEPTH_TO_SPACE"),
+@pytest.mark.parametrize("code,custom,name", [(28, "", "TANH"), (26, "", "SPACE_TO_DEPTH"),
                                               (32, "MyOp", "CUSTOM 'MyOp'"),
                                               (150, "", "builtin operator 150")])
 def test_unknown_operator_fails_with_its_name(code, custom, name):

@@ -13,7 +13,7 @@ TYPES = {np.dtype(np.float32): 0, np.dtype(np.float16): 1, np.dtype(np.int32): 2
 # BuiltinOptions union type of each operator's options table (schema.fbs union order).
 OPTIONS_TYPE = {"Conv2DOptions": 1, "DepthwiseConv2DOptions": 2, "Pool2DOptions": 5,
                 "AddOptions": 11, "ResizeBilinearOptions": 15, "ReshapeOptions": 17,
-                "PadOptions": 22}
+                "PadOptions": 22, "ConcatenationOptions": 10, "DepthToSpaceOptions": 94}
 
 
 class Op:
@@ -25,32 +25,83 @@ class Op:
         self.options_name, self.options, self.custom = options_name, options or {}, custom
 
 
+# SparseIndexVector union types by the numpy type of the index arrays.
+INDEX_VECTOR_TYPES = {np.dtype(np.int32): 1, np.dtype(np.uint16): 2, np.dtype(np.uint8): 3}
+
+
+def _sparsity(b, sparsity):
+    """A SparsityParameters table: sparsity = (traversal_order, block_map, dims), each dim
+    ("DENSE", size) or ("SPARSE_CSR", segments, indices) with numpy index arrays of int32,
+    uint16 or uint8."""
+    traversal, block_map, dims = sparsity
+    dim_offsets = []
+    for dim in dims:
+        vectors = []
+        if dim[0] == "SPARSE_CSR":
+            for arr in dim[1:]:
+                arr = np.asarray(arr)
+                v = b.CreateNumpyVector(arr)
+                b.StartObject(1)
+                b.PrependUOffsetTRelativeSlot(0, v, 0)
+                vectors.append((INDEX_VECTOR_TYPES[arr.dtype], b.EndObject()))
+        b.StartObject(6)
+        b.PrependInt8Slot(0, 0 if dim[0] == "DENSE" else 1, 0)
+        if dim[0] == "DENSE":
+            b.PrependInt32Slot(1, dim[1], 0)
+        else:
+            b.PrependUint8Slot(2, vectors[0][0], 0)
+            b.PrependUOffsetTRelativeSlot(3, vectors[0][1], 0)
+            b.PrependUint8Slot(4, vectors[1][0], 0)
+            b.PrependUOffsetTRelativeSlot(5, vectors[1][1], 0)
+        dim_offsets.append(b.EndObject())
+    b.StartVector(4, len(dim_offsets), 4)
+    for o in reversed(dim_offsets):
+        b.PrependUOffsetTRelative(o)
+    dv = b.EndVector()
+    tv = b.CreateNumpyVector(np.array(traversal, np.int32))
+    bv = b.CreateNumpyVector(np.array(block_map, np.int32))
+    b.StartObject(3)
+    b.PrependUOffsetTRelativeSlot(0, tv, 0)
+    b.PrependUOffsetTRelativeSlot(1, bv, 0)
+    b.PrependUOffsetTRelativeSlot(2, dv, 0)
+    return b.EndObject()
+
+
 def build(tensors, ops, inputs, outputs):
-    """tensors: list of (name, shape, dtype, data or None). Returns the file's bytes."""
+    """tensors: list of (name, shape, dtype, data or None) or (name, shape, dtype, values,
+    sparsity) for a sparse constant (values: the stored values in storage order; sparsity as
+    _sparsity() takes it). Returns the file's bytes."""
     b = flatbuffers.Builder(1024)
+    tensors = [t if len(t) == 5 else (*t, None) for t in tensors]
     # Buffers: 0 is the empty buffer by convention; one per constant tensor after it.
     buffer_offsets, tensor_buffer = [], []
     b.StartObject(3)
     buffer_offsets.append(b.EndObject())
-    for _, shape, dtype, data in tensors:
+    for _, shape, dtype, data, sparsity in tensors:
         if data is None:
             tensor_buffer.append(0)
             continue
-        raw = np.ascontiguousarray(np.asarray(data, dtype).reshape(shape)).tobytes()
+        if sparsity is None:
+            raw = np.ascontiguousarray(np.asarray(data, dtype).reshape(shape)).tobytes()
+        else:
+            raw = np.ascontiguousarray(np.asarray(data, dtype).reshape(-1)).tobytes()
         vec = b.CreateNumpyVector(np.frombuffer(raw, np.uint8))
         b.StartObject(3)
         b.PrependUOffsetTRelativeSlot(0, vec, 0)
         tensor_buffer.append(len(buffer_offsets))
         buffer_offsets.append(b.EndObject())
     tensor_offsets = []
-    for (name, shape, dtype, _), bi in zip(tensors, tensor_buffer):
+    for (name, shape, dtype, _, sparsity), bi in zip(tensors, tensor_buffer):
+        sp = None if sparsity is None else _sparsity(b, sparsity)
         n = b.CreateString(name)
         s = b.CreateNumpyVector(np.array(shape, np.int32))
-        b.StartObject(4)
+        b.StartObject(7)
         b.PrependUOffsetTRelativeSlot(0, s, 0)
         b.PrependInt8Slot(1, TYPES[np.dtype(dtype)], 0)
         b.PrependUint32Slot(2, bi, 0)
         b.PrependUOffsetTRelativeSlot(3, n, 0)
+        if sp is not None:
+            b.PrependUOffsetTRelativeSlot(6, sp, 0)
         tensor_offsets.append(b.EndObject())
     codes = sorted({(op.code, op.custom) for op in ops})
     code_offsets = []

@@ -1,0 +1,292 @@
+// The network person detectors of examples/common: BlazePose's person detector
+// (models/blazepose_detector.onnx, scripts/setup_models.sh) on the photo and on the fisheye
+// scene of test_detect.cpp through the raw image, the panorama and the pinhole views; the
+// user-given ONNX detector on a tiny model with known output (tests/python/make_tiny_detector.py).
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <vector>
+
+#include "blazepose_detector.hpp"
+#include "detect_scene.hpp"
+#include "detector.hpp"
+#include "lenses.hpp"
+#include "onnx_detector.hpp"
+
+namespace {
+
+using fishproj::Box;
+using fishproj::examples::BlazePoseCandidate;
+using fishproj::examples::BlazePoseDetector;
+using fishproj::examples::Detection;
+using fishproj::examples::DetectOptions;
+using fishproj::examples::DetectViews;
+using fishproj::examples::OnnxDetector;
+using fishproj::examples::OnnxDetectorOptions;
+
+const std::string kModel = std::string(FISHPROJ_MODEL_DIR) + "/blazepose_detector.onnx";
+
+#define REQUIRE_MODEL()                                                                 \
+  if (!std::filesystem::is_regular_file(kModel)) {                                      \
+    GTEST_SKIP() << kModel << " is missing: make it with bash scripts/setup_models.sh"; \
+  }
+
+const BlazePoseDetector& blazepose() {
+  static const BlazePoseDetector d(kModel);
+  return d;
+}
+
+using fishproj::test_detect::kCloseUp;
+using fishproj::test_detect::kFullView;
+using fishproj::test_detect::lens;
+using fishproj::test_detect::photo_rgb;
+using fishproj::test_detect::scene;
+
+/// The best IoU of any detection with each true box.
+std::vector<double> best_iou(const std::vector<Detection>& detections,
+                             const std::vector<Box>& truth) {
+  std::vector<double> best(truth.size(), 0.0);
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    for (const Detection& d : detections) {
+      best[i] = std::max(best[i], fishproj::box_iou(d.box, truth[i]));
+    }
+  }
+  return best;
+}
+
+DetectOptions detect_options(DetectViews views) {
+  DetectOptions o;
+  o.views = views;
+  o.view.pixels_per_radian = 300;  // as test_detect.cpp: the full-view person 210 px tall
+  return o;
+}
+
+// --- BlazePose ------------------------------------------------------------------------------
+
+/// The anchors: 2254, the model's row count, 28 x 28 x 2 at stride 8 first, the cell centres.
+TEST(BlazePoseDetector, AnchorsMatchTheModel) {
+  const auto& a = BlazePoseDetector::anchors();
+  ASSERT_EQ(a.size(), std::size_t(BlazePoseDetector::kAnchors));
+  EXPECT_EQ(a[0], Eigen::Vector2d(4, 4));
+  EXPECT_EQ(a[1], Eigen::Vector2d(4, 4));
+  EXPECT_EQ(a[2], Eigen::Vector2d(12, 4));
+  EXPECT_EQ(a[1568], Eigen::Vector2d(8, 8));          // first of 14 x 14 x 2
+  EXPECT_EQ(a[1568 + 392], Eigen::Vector2d(16, 16));  // first of 7 x 7 x 6
+  EXPECT_EQ(a.back(), Eigen::Vector2d(208, 208));
+}
+
+/// Weighted suppression: two overlapping candidates become their score-weighted mean with the
+/// better score; a distant one stays.
+TEST(BlazePoseDetector, WeightedSuppression) {
+  BlazePoseCandidate a, b, c;
+  a.face = Box{0, 0, 10, 10};
+  a.score = 0.9;
+  a.keypoints.fill(Eigen::Vector2d(0, 0));
+  b.face = Box{1, 0, 10, 10};
+  b.score = 0.6;
+  b.keypoints.fill(Eigen::Vector2d(10, 5));
+  c.face = Box{50, 50, 10, 10};
+  c.score = 0.7;
+  c.keypoints.fill(Eigen::Vector2d(1, 1));
+  const auto m = BlazePoseDetector::weighted_nms({b, c, a}, 0.3);
+  ASSERT_EQ(m.size(), 2u);
+  EXPECT_EQ(m[0].score, 0.9);
+  EXPECT_NEAR(m[0].face.x, 0.6 / 1.5, 1e-12);
+  EXPECT_NEAR(m[0].keypoints[2].x(), 6.0 / 1.5, 1e-12);
+  EXPECT_NEAR(m[0].keypoints[2].y(), 3.0 / 1.5, 1e-12);
+  EXPECT_EQ(m[1].score, 0.7);
+  EXPECT_EQ(m[1].face.x, 50);
+}
+
+/// The person box: 2 r along the body's axis (hip -> circle point), 2 r box_aspect across,
+/// axis-aligned hull; a person lying on the side gets the box turned.
+TEST(BlazePoseDetector, PersonBoxFromHipAndCircle) {
+  BlazePoseCandidate c;
+  c.keypoints = {Eigen::Vector2d(100, 200), Eigen::Vector2d(100, 100), Eigen::Vector2d(0, 0),
+                 Eigen::Vector2d(0, 0)};
+  const Box up = BlazePoseDetector::person_box(c, 0.4);
+  EXPECT_NEAR(up.x, 60, 1e-12);
+  EXPECT_NEAR(up.y, 100, 1e-12);
+  EXPECT_NEAR(up.width, 80, 1e-12);
+  EXPECT_NEAR(up.height, 200, 1e-12);
+  c.keypoints[1] = Eigen::Vector2d(200, 200);
+  const Box side = BlazePoseDetector::person_box(c, 0.4);
+  EXPECT_NEAR(side.width, 200, 1e-12);
+  EXPECT_NEAR(side.height, 80, 1e-12);
+}
+
+/// On the photo itself (640 x 480, no fisheye): the full-view person is found with IoU > 0.5,
+/// the hips' midpoint inside his box and the circle point above it. The close-up (no hips in
+/// the photo) is printed, not asserted.
+TEST(BlazePoseDetector, FindsThePersonInThePhoto) {
+  REQUIRE_MODEL();
+  const auto d = blazepose().detect(photo_rgb());
+  ASSERT_FALSE(d.empty());
+  const auto iou = best_iou(d, {kFullView, kCloseUp});
+  for (const Detection& x : d) {
+    std::printf("photo: box %.1f %.1f %.1f %.1f score %.3f hip %.1f %.1f circle %.1f %.1f\n",
+                x.box.x, x.box.y, x.box.width, x.box.height, x.score, x.keypoints[0].x(),
+                x.keypoints[0].y(), x.keypoints[1].x(), x.keypoints[1].y());
+  }
+  std::printf("photo: IoU full view %.2f, close-up %.2f\n", iou[0], iou[1]);
+  EXPECT_GT(iou[0], 0.5);
+  const Detection& best = d.front();
+  EXPECT_GT(best.score, 0.8);
+  ASSERT_EQ(best.keypoints.size(), 4u);
+  EXPECT_GT(best.keypoints[0].x(), kFullView.x);
+  EXPECT_LT(best.keypoints[0].x(), kFullView.x + kFullView.width);
+  EXPECT_LT(best.keypoints[1].y(), best.keypoints[0].y() - 100);
+}
+
+/// The recall on the fisheye scene per view set (IoU > 0.5 with the true boxes after mapping
+/// back), printed for every set (README, "Person detection through views") with the time of
+/// detect_fisheye() (views, detector, mapping back). Asserted where it holds: the pinhole views
+/// find both people, the person near the rim and the close-up cut at the chest; the panorama
+/// finds the person near the rim (measured IoU 0.61; the close-up is missed). The raw image is
+/// a measurement, not asserted (measured: the person near the rim found, IoU 0.66).
+TEST(BlazePoseDetector, RecallThroughViewsOnTheFisheyeScene) {
+  REQUIRE_MODEL();
+  for (const DetectViews v : {DetectViews::kRaw, DetectViews::kPanorama, DetectViews::kPinhole}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto d = fishproj::examples::detect_fisheye(blazepose(), scene().fisheye, lens().camera(),
+                                                      detect_options(v));
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    const auto iou = best_iou(d, scene().truth);
+    const std::string name(fishproj::examples::to_string(v));
+    std::printf(
+        "blazepose/%s: %zu detections in %.0f ms; full view (rim) %s (IoU %.2f), "
+        "close-up %s (IoU %.2f), recall %d/2\n",
+        name.c_str(), d.size(), ms, iou[0] > 0.5 ? "found" : "missed", iou[0],
+        iou[1] > 0.5 ? "found" : "missed", iou[1], int(iou[0] > 0.5) + int(iou[1] > 0.5));
+    for (const Detection& x : d) {
+      std::printf("  box %.1f %.1f %.1f %.1f score %.3f hip %.1f %.1f circle %.1f %.1f\n", x.box.x,
+                  x.box.y, x.box.width, x.box.height, x.score, x.keypoints.at(0).x(),
+                  x.keypoints.at(0).y(), x.keypoints.at(1).x(), x.keypoints.at(1).y());
+      EXPECT_GE(x.box.x, -0.5);
+      EXPECT_GE(x.box.y, -0.5);
+      EXPECT_LE(x.box.x + x.box.width, 1919.5 + 1e-9);
+      EXPECT_LE(x.box.y + x.box.height, 1199.5 + 1e-9);
+      EXPECT_EQ(x.keypoints.size(), 4u);
+    }
+    if (v == DetectViews::kPinhole) {
+      EXPECT_GT(iou[0], 0.5) << name;
+      EXPECT_GT(iou[1], 0.5) << name;
+    }
+    if (v == DetectViews::kPanorama) {
+      EXPECT_GT(iou[0], 0.5) << name;
+    }
+  }
+}
+
+/// A missing model names the set-up script; a file that is not ONNX fails with OpenCV's
+/// reason; images that are empty or not 8-bit RGB are rejected.
+TEST(BlazePoseDetector, BadModelAndBadImages) {
+  try {
+    BlazePoseDetector d("/nonexistent/blazepose_detector.onnx");
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("scripts/setup_models.sh"), std::string::npos) << e.what();
+  }
+  const std::string junk = std::string(FISHPROJ_TEST_OUTPUT_DIR) + "/not_a_model.onnx";
+  std::ofstream(junk) << "this is not an ONNX model";
+  EXPECT_THROW(BlazePoseDetector{junk}, std::runtime_error);
+  EXPECT_THROW(OnnxDetector{junk}, std::runtime_error);
+  EXPECT_THROW(OnnxDetector{"/nonexistent/model.onnx"}, std::runtime_error);
+  // The tiny ONNX detector loads as BlazePose but its outputs are not BlazePose's.
+  const BlazePoseDetector wrong(FISHPROJ_TINY_DETECTOR);
+  EXPECT_THROW(wrong.detect(cv::Mat(64, 64, CV_8UC3, cv::Scalar(9, 9, 9))), std::runtime_error);
+  REQUIRE_MODEL();
+  EXPECT_THROW(blazepose().detect(cv::Mat()), std::invalid_argument);
+  EXPECT_THROW(blazepose().detect(cv::Mat(100, 100, CV_8UC1)), std::invalid_argument);
+  EXPECT_THROW(blazepose().detect(cv::Mat(100, 100, CV_32FC3)), std::invalid_argument);
+  // Nobody in a black image (every tile skipped) or a grey one.
+  EXPECT_TRUE(blazepose().detect(cv::Mat(300, 700, CV_8UC3, cv::Scalar(0, 0, 0))).empty());
+  EXPECT_TRUE(blazepose().detect(cv::Mat(300, 200, CV_8UC3, cv::Scalar(128, 128, 128))).empty());
+}
+
+// --- the user-given ONNX detector -----------------------------------------------------------
+
+/// The tiny model (make_tiny_detector.py): rows (cx, cy, w, h, objectness, class 0, class 1) in
+/// its 64 x 64 input; the objectness of rows 0 and 1 adds 0.9 and 0.8 times the input's mean
+/// red. A 128 x 64 red image is letterboxed at scale 0.5 into rows 16 .. 47, the bands grey
+/// (114), so the mean red is (255 + 114) / 2 / 255.
+TEST(OnnxDetector, DecodesTheDocumentedLayout) {
+  OnnxDetectorOptions o;
+  o.input_width = o.input_height = 64;
+  o.class_index = 1;
+  const OnnxDetector det(FISHPROJ_TINY_DETECTOR, o);
+  const cv::Mat red(64, 128, CV_8UC3, cv::Scalar(255, 0, 0));
+  const double mean_red = (255.0 + 114.0) / 2 / 255.0;
+  const auto d = det.detect(red);
+  // Rows 0 and 1 (IoU 0.79) pass 0.25 and merge into row 0; row 2 scores 0.6 x 0.1.
+  ASSERT_EQ(d.size(), 1u);
+  EXPECT_NEAR(d[0].score, 0.9 * mean_red * 0.95, 1e-4);
+  // Row 0: centre (32, 32), size 16 x 24 input pixels (edge at 0) -> image centre (64, 32),
+  // 32 x 48 -> edges 48 .. 80, 8 .. 56 -> pixel-centre box (47.5, 7.5, 32, 48).
+  EXPECT_NEAR(d[0].box.x, 47.5, 1e-4);
+  EXPECT_NEAR(d[0].box.y, 7.5, 1e-4);
+  EXPECT_NEAR(d[0].box.width, 32, 1e-4);
+  EXPECT_NEAR(d[0].box.height, 48, 1e-4);
+  // A black image: row 0 scores 0.9 x 114 / 2 / 255 x 0.95 = 0.19 < 0.25: nobody.
+  EXPECT_TRUE(det.detect(cv::Mat(64, 128, CV_8UC3, cv::Scalar(0, 0, 0))).empty());
+  // Class 0: row 2 alone (0.6 x 0.9), centre (10, 40) size 8 x 12 -> image edges
+  // 12 .. 28, 36 .. 60.
+  o.class_index = 0;
+  const auto d0 = OnnxDetector(FISHPROJ_TINY_DETECTOR, o).detect(red);
+  ASSERT_EQ(d0.size(), 1u);
+  EXPECT_NEAR(d0[0].score, 0.54, 1e-6);
+  EXPECT_NEAR(d0[0].box.x, 11.5, 1e-4);
+  EXPECT_NEAR(d0[0].box.y, 35.5, 1e-4);
+  EXPECT_NEAR(d0[0].box.width, 16, 1e-4);
+  EXPECT_NEAR(d0[0].box.height, 24, 1e-4);
+  // The objectness alone (class -1) and a lower threshold: rows 0 and 2 after suppression.
+  o.class_index = -1;
+  o.min_score = 0.5;
+  const auto d1 = OnnxDetector(FISHPROJ_TINY_DETECTOR, o).detect(red);
+  ASSERT_EQ(d1.size(), 2u);
+  EXPECT_NEAR(d1[0].score, 0.9 * mean_red, 1e-4);
+  EXPECT_NEAR(d1[1].score, 0.6, 1e-6);
+  // The default input size (640) does not fit the model: a clear error, not OpenCV's alone.
+  EXPECT_THROW(OnnxDetector(FISHPROJ_TINY_DETECTOR).detect(red), std::runtime_error);
+  // A class the rows do not have, and bad images.
+  o.class_index = 5;
+  EXPECT_THROW(OnnxDetector(FISHPROJ_TINY_DETECTOR, o).detect(red), std::runtime_error);
+  EXPECT_THROW(det.detect(cv::Mat()), std::invalid_argument);
+  EXPECT_THROW(det.detect(cv::Mat(10, 10, CV_8UC4)), std::invalid_argument);
+  o.class_index = -1;
+  o.objectness = false;
+  EXPECT_THROW(OnnxDetector(FISHPROJ_TINY_DETECTOR, o), std::invalid_argument);
+}
+
+/// The letterbox maps pixel centres both ways: the image's corner pixels land where
+/// cv::resize puts them, and to_image() inverts it.
+TEST(OnnxDetector, LetterboxMapsPixelCentres) {
+  const cv::Mat img(480, 640, CV_8UC3, cv::Scalar(1, 2, 3));
+  const auto lb = fishproj::examples::letterbox(img, 224, 224, cv::Scalar(0, 0, 0));
+  EXPECT_EQ(lb.input.cols, 224);
+  EXPECT_EQ(lb.input.rows, 224);
+  EXPECT_NEAR(lb.scale_x, 0.35, 1e-12);
+  EXPECT_NEAR(lb.scale_y, 168.0 / 480, 1e-12);
+  // The image's edges (-0.5 and 639.5) -> the input's -0.5 and 223.5; rows 27.5 .. 195.5.
+  EXPECT_NEAR(lb.scale_x * -0.5 + lb.offset_x, -0.5, 1e-12);
+  EXPECT_NEAR(lb.scale_x * 639.5 + lb.offset_x, 223.5, 1e-12);
+  EXPECT_NEAR(lb.scale_y * -0.5 + lb.offset_y, 27.5, 1e-12);
+  EXPECT_NEAR(lb.scale_y * 479.5 + lb.offset_y, 195.5, 1e-12);
+  const Eigen::Vector2d p(123.25, 321.5);
+  EXPECT_NEAR((lb.to_image(Eigen::Vector2d(lb.scale_x * p.x() + lb.offset_x,
+                                           lb.scale_y * p.y() + lb.offset_y)) -
+               p)
+                  .norm(),
+              0, 1e-12);
+  EXPECT_EQ(lb.input.at<cv::Vec3b>(100, 100), cv::Vec3b(1, 2, 3));
+  EXPECT_EQ(lb.input.at<cv::Vec3b>(10, 100), cv::Vec3b(0, 0, 0));
+}
+
+}  // namespace
