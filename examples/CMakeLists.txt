@@ -1,8 +1,10 @@
 # Example programs: every examples/*.cpp becomes fishproj_<name>. They may use OpenCV, Ceres,
 # CLI11 and the io layer.
 find_package(Ceres 2.0 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn objdetect videoio)
 find_package(CLI11 REQUIRED)
+# fishproj_pose's streams run frames in parallel with oneTBB (Debian's libtbb-dev).
+find_package(TBB REQUIRED)
 
 file(GLOB FISHPROJ_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(src IN LISTS FISHPROJ_EXAMPLE_SOURCES)
@@ -19,6 +21,7 @@ foreach(src IN LISTS FISHPROJ_EXAMPLE_SOURCES)
   target_compile_definitions(fishproj_${name} PRIVATE
                              FISHPROJ_MODEL_DIR="${PROJECT_SOURCE_DIR}/models")
 endforeach()
+target_link_libraries(fishproj_pose PRIVATE TBB::tbb)
 
 # Each example runs once on its embedded default input under ctest.
 if(FISHPROJ_BUILD_TESTS)
@@ -84,4 +87,66 @@ if(FISHPROJ_BUILD_TESTS)
   fishproj_pose_fails(layout_mismatch "output layout does not match"
                       --model ${PROJECT_SOURCE_DIR}/models/blazepose_lite.onnx
                       --joint-names ${_sample}/blazepose_joint_names.txt)
+endif()
+
+# fishproj_pose's detection and streams (examples/common/stream.hpp, unit-tested with a fake
+# network in tests/test_stream.cpp): the still sample with --detect hog; the sample stream (20
+# frames of opencv-doc's vtest.avi in the sample lens) gives 20 JSON lines in frame order, the
+# same with 1 and 2 threads, and an overlay video; a folder with a file that is not an image
+# reports it, writes its line with "error" and goes on; bad streams and detectors are errors.
+if(FISHPROJ_BUILD_TESTS)
+  set(_stream ${_out}/stream)
+  file(MAKE_DIRECTORY ${_stream})
+  set(_camera ${PROJECT_SOURCE_DIR}/examples/data/sample/camera.json)
+  # The README's main command: BlazePose's detector through pinhole views finds both people.
+  add_test(NAME example.pose.detect_blazepose
+           COMMAND fishproj_pose --image ${_out}/sample/basketball_ds.png --camera ${_camera}
+                   --detect blazepose --views pinhole --out ${_out}/poses_blazepose.json)
+  set_tests_properties(example.pose.detect_blazepose PROPERTIES DEPENDS example.make_sample
+                       PASS_REGULAR_EXPRESSION "2 people ->")
+  add_test(NAME example.make_sample.video
+           COMMAND fishproj_make_sample --video ${_stream}/vtest_ds.avi --frames 6)
+  add_test(NAME example.pose.detect
+           COMMAND sh -c "\"$0\" \"$@\" && grep -q '\"name\": \"hog\"' ${_out}/poses_detect.json"
+                   $<TARGET_FILE:fishproj_pose> --image ${_out}/sample/basketball_ds.png
+                   --camera ${_camera} --detect hog --out ${_out}/poses_detect.json)
+  set_tests_properties(example.pose.detect PROPERTIES DEPENDS example.make_sample
+                       PASS_REGULAR_EXPRESSION "person 0: [A-Z]+ crop.*score")
+  add_test(NAME example.pose.stream_threads
+           COMMAND sh -c "set -e; for n in 1 2; do \"$0\" \"$@\" --threads $n --out ${_stream}/t$n.jsonl --overlay-video ${_stream}/t$n.mp4; done; test $(wc -l < ${_stream}/t1.jsonl) -eq 6; cmp ${_stream}/t1.jsonl ${_stream}/t2.jsonl; test \"$(grep -o '\"frame\":[0-9]*' ${_stream}/t1.jsonl | cut -d: -f2 | tr '\\n' ' ')\" = \"$(seq 0 5 | tr '\\n' ' ')\"; test -s ${_stream}/t2.mp4; echo stream ok"
+                   $<TARGET_FILE:fishproj_pose> --video ${_stream}/vtest_ds.avi
+                   --camera ${_camera} --detect hog --tilt 20)
+  set_tests_properties(example.pose.stream_threads PROPERTIES DEPENDS example.make_sample.video
+                       PASS_REGULAR_EXPRESSION "stream ok")
+  add_test(NAME example.pose.stream_broken_frame
+           COMMAND sh -c "set -e; rm -rf ${_stream}/folder; mkdir -p ${_stream}/folder; cp ${_out}/sample/basketball_ds.png ${_stream}/folder/a.png; echo broken > ${_stream}/folder/b.png; cp ${_out}/sample/basketball_ds.png ${_stream}/folder/c.png; \"$0\" \"$@\" 2> ${_stream}/folder.log; cat ${_stream}/folder.log; grep -q 'frame 1 (.*b.png): cannot read image' ${_stream}/folder.log; test $(wc -l < ${_stream}/folder.jsonl) -eq 3; test $(grep -c '\"error\"' ${_stream}/folder.jsonl) -eq 1; sed -n 3p ${_stream}/folder.jsonl | grep -q '\"people\":\\[{'; echo folder ok"
+                   $<TARGET_FILE:fishproj_pose> --images ${_stream}/folder --camera ${_camera}
+                   --detect hog --out ${_stream}/folder.jsonl)
+  set_tests_properties(example.pose.stream_broken_frame PROPERTIES DEPENDS example.make_sample
+                       PASS_REGULAR_EXPRESSION "folder ok")
+  # (No single quotes in `regex`: it goes into a single-quoted shell word.)
+  function(fishproj_pose_stream_fails name regex)
+    add_test(NAME example.pose.${name}
+             COMMAND sh -c "out=$(\"$0\" \"$@\" 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q -e '${regex}'"
+                     $<TARGET_FILE:fishproj_pose> --camera ${_camera} --out ${_stream}/bad.jsonl
+                     ${ARGN})
+  endfunction()
+  file(MAKE_DIRECTORY ${_stream}/empty)
+  fishproj_pose_stream_fails(empty_folder "folder .*empty. holds no file"
+                             --images ${_stream}/empty --detect hog)
+  fishproj_pose_stream_fails(unreadable_video "cannot read video .*camera.json.: OpenCV decodes"
+                             --video ${_camera} --detect hog)
+  fishproj_pose_stream_fails(missing_detector_model "detector model .*no_such.onnx. not found"
+                             --video ${_stream}/vtest_ds.avi --detect onnx:${_stream}/no_such.onnx)
+  set_tests_properties(example.pose.missing_detector_model PROPERTIES
+                       DEPENDS example.make_sample.video)
+  fishproj_pose_stream_fails(missing_blazepose_detector
+                             "blazepose_detector.onnx. not found; make it with: bash scripts/setup_models.sh"
+                             --image ${_out}/sample/basketball_ds.png --detect blazepose
+                             --model-dir ${_stream}/empty)
+  fishproj_pose_stream_fails(boxes_and_detect "give exactly one of --boxes"
+                             --image ${_out}/sample/basketball_ds.png --detect hog
+                             --boxes ${PROJECT_SOURCE_DIR}/examples/data/sample/boxes.json)
+  fishproj_pose_stream_fails(no_input "give exactly one of --image, --video, --images"
+                             --detect hog)
 endif()

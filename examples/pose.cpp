@@ -1,18 +1,36 @@
-// fishproj_pose: absolute 3D human poses from person boxes in a fisheye image, with a real crop
-// network (BlazePose through OpenCV DNN, or a MeTRAbs-style ONNX model of the user's).
+// fishproj_pose: absolute 3D human poses in a fisheye image, a video or a folder of images, with a
+// real crop network (BlazePose through OpenCV DNN, or a MeTRAbs-style ONNX model of the user's)
+// on person boxes that a detector finds (through re-projected views of the lens) or that are
+// given.
 //
-//   fishproj_pose --image FILE --camera FILE --boxes FILE --out poses.json
+//   fishproj_pose (--image FILE | --video FILE | --images DIR) --camera FILE
+//                 (--detect hog|blazepose|onnx:FILE [--views panorama|pinhole|raw]
+//                  [--view-resolution PX_PER_RAD] [--tilt DEG] | --boxes FILE)
+//                 --out poses.json|poses.jsonl
 //                 [--projection ph|ef|ds|cc|ec|hybrid] [--threshold DEG]
 //                 [--network lite|full|heavy] [--model FILE --joint-names FILE]
 //                 [--overlay overlay.png] [--crops DIR] [--verbose]
+//                 [--threads N] [--max-frames N] [--fps F] [--overlay-video out.mp4]
 //
 // Per box: the projection (the hybrid rule on the box's MBBA by default), the crop camera, the
 // warp, the network, the 2D joints unprojected through the crop camera, the absolute-pose solve,
 // the pose rotated into the input camera's frame. See fishproj/pose/pipeline.hpp and
-// examples/common/crop_network.hpp for the conventions.
+// examples/common/crop_network.hpp for the conventions; examples/common/detector.hpp for the
+// detection and examples/common/stream.hpp for the streams.
+//
+// --image writes one JSON document; --video and --images one JSON line per frame, in frame
+// order, each the shape of the image's document plus "frame" (from 0) and "time_s", or, for a
+// frame that could not be read or processed, "frame", "time_s", "image" and "error" (reported on
+// stderr too; the stream goes on). Progress on stderr: a bar redrawn in place on a terminal, a
+// plain line every 5 s otherwise (logs). --verbose's stage times are for --image only.
+#include <tbb/enumerable_thread_specific.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cctype>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fishproj/fishproj.hpp>
@@ -20,70 +38,300 @@
 #include <fishproj/io/formats.hpp>
 #include <fishproj/pose/pipeline.hpp>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <optional>
 #include <string>
 #include <variant>
 #include <vector>
 
 #include "cli.hpp"
 #include "crop_network.hpp"
+#include "detector_factory.hpp"
 #include "pose_output.hpp"
+#include "stream.hpp"
 
 #ifndef FISHPROJ_MODEL_DIR
 #define FISHPROJ_MODEL_DIR "models"
 #endif
 
+namespace {
+
+namespace ex = fishproj::examples;
+
+/// A crop network whose crops keep `up` (input camera frame) up: the world's up for a tilted
+/// camera, so that people stand upright in the crops.
+template <class Net>
+class UprightNetwork {
+ public:
+  UprightNetwork(Net& net, const Eigen::Vector3d& up) : net_(net), up_(up) {}
+  const std::string& name() const { return net_.name(); }
+  const std::vector<std::string>& joint_names() const { return net_.joint_names(); }
+  fishproj::CropOptions crop_options() const {
+    fishproj::CropOptions o = net_.crop_options();
+    o.up = up_;
+    return o;
+  }
+  fishproj::CropPrediction predict(const fishproj::ImageView<const std::uint8_t>& crop) {
+    return net_.predict(crop);
+  }
+
+ private:
+  Net& net_;
+  Eigen::Vector3d up_;
+};
+
+/// What a worker needs to build its network and detector.
+struct Settings {
+  std::string network_name, model_dir, model_path, joint_names_path, detect_spec;
+  int model_size = 256;
+  double model_margin = 0.1;
+  std::vector<fishproj::Box> boxes;  ///< given boxes, where there is no detector
+  ex::DetectOptions detect;
+  fishproj::PersonOptions person;
+  Eigen::Vector3d up = Eigen::Vector3d(0, -1, 0);  ///< the crops' up, input camera frame
+};
+
+/// One frame's people: each with the detector's score (NaN for a given box).
+struct FrameOutput {
+  std::vector<fishproj::PersonEstimate> people;
+  std::vector<double> scores;
+  std::vector<std::string> skipped;  ///< detected boxes the pose stage could not take, and why
+};
+
+/// The network and the detector of one thread (cv::dnn::Net is not thread-safe).
+class Worker {
+ public:
+  explicit Worker(const Settings& s) : settings_(s) {
+    using Network = std::variant<ex::BlazePoseNetwork, ex::OnnxPoseNetwork>;
+    if (!s.detect_spec.empty()) detector_ = ex::make_detector(s.detect_spec, s.model_dir);
+    if (!s.model_path.empty() && s.joint_names_path.empty()) {
+      throw std::invalid_argument("--model needs --joint-names");
+    }
+    network_ = std::make_unique<Network>(
+        s.model_path.empty() ? Network(ex::BlazePoseNetwork(s.model_dir, s.network_name))
+                             : Network(ex::OnnxPoseNetwork(s.model_path, s.joint_names_path,
+                                                           s.model_size, s.model_margin)));
+    std::visit(
+        [&](auto& net) {
+          label_ = net.name();
+          names_ = net.joint_names();
+        },
+        *network_);
+  }
+
+  const std::string& network_label() const { return label_; }
+  const std::vector<std::string>& joint_names() const { return names_; }
+  std::string detector_name() const { return detector_ ? detector_->name() : std::string(); }
+
+  /// The people in `rgb` (the camera's size, checked by the caller).
+  FrameOutput run(const cv::Mat& rgb, const fishproj::AnyCamera<double>& camera, bool verbose) {
+    std::vector<ex::Detection> detections;
+    if (detector_) {
+      const auto start = std::chrono::steady_clock::now();
+      detections = ex::detect_fisheye(*detector_, rgb, camera, settings_.detect);
+      if (verbose) {
+        std::printf(
+            "detection: %s on the %s, %zu boxes, %.1f ms\n", detector_->name().c_str(),
+            std::string(ex::to_string(settings_.detect.views)).c_str(), detections.size(),
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                .count());
+      }
+    } else {
+      for (const fishproj::Box& b : settings_.boxes) {
+        detections.push_back({b, std::nan(""), {}});
+      }
+    }
+    const auto view = fishproj::interop::view<const std::uint8_t>(rgb);
+    FrameOutput out;
+    std::visit(
+        [&](auto& net) {
+          UprightNetwork upright(net, settings_.up);
+          for (std::size_t i = 0; i < detections.size(); ++i) {
+            const fishproj::Box& box = detections[i].box;
+            try {
+              out.people.push_back(
+                  fishproj::estimate_person(upright, camera, view, box, settings_.person));
+              out.scores.push_back(detections[i].score);
+            } catch (const std::invalid_argument& e) {
+              const std::string what =
+                  "box " + std::to_string(i) + " " + ex::box_text(box) + ": " + e.what();
+              if (!detector_) throw std::invalid_argument(what);
+              out.skipped.push_back(what);  // a detection the crop cannot be made of
+              continue;
+            }
+            const auto& p = out.people.back();
+            if (verbose) {
+              std::printf(
+                  "person %zu: %s, MBBA %.1f deg, crop camera %.3f ms, warp %.3f ms, network "
+                  "%.3f ms, solve %.3f ms\n",
+                  out.people.size() - 1, std::string(fishproj::short_name(p.projection)).c_str(),
+                  p.mbba_rad * 180 / double(EIGEN_PI), p.times.crop_camera_ms, p.times.warp_ms,
+                  p.times.network_ms, p.times.solve_ms);
+            }
+          }
+        },
+        *network_);
+    return out;
+  }
+
+ private:
+  Settings settings_;
+  std::unique_ptr<std::variant<ex::BlazePoseNetwork, ex::OnnxPoseNetwork>> network_;
+  std::unique_ptr<ex::Detector> detector_;
+  std::string label_;
+  std::vector<std::string> names_;
+};
+
+/// poses.json's document of one frame, with the detector and each person's score.
+nlohmann::json frame_json(const std::string& source, const fishproj::io::CameraCalibration& calib,
+                          const Worker& worker, const Settings& settings, const FrameOutput& f) {
+  nlohmann::json doc =
+      ex::poses_json(source, calib, worker.network_label(), worker.joint_names(), f.people);
+  if (settings.detect_spec.empty()) {
+    doc["detector"] = nullptr;  // the boxes were given
+  } else {
+    doc["detector"] = {{"name", worker.detector_name()},
+                       {"spec", settings.detect_spec},
+                       {"views", std::string(ex::to_string(settings.detect.views))}};
+  }
+  for (std::size_t i = 0; i < f.people.size(); ++i) {
+    const double s = f.scores[i];
+    doc["people"][i]["score"] = std::isfinite(s) ? nlohmann::json(s) : nlohmann::json(nullptr);
+  }
+  if (!f.skipped.empty()) doc["skipped"] = f.skipped;
+  return doc;
+}
+
+/// The frame as RGB, checked against the camera's size.
+cv::Mat to_rgb(const cv::Mat& bgr, const fishproj::io::CameraCalibration& calib) {
+  if (bgr.cols != calib.width || bgr.rows != calib.height) {
+    throw std::invalid_argument("the image is " + std::to_string(bgr.cols) + "x" +
+                                std::to_string(bgr.rows) + ", the camera " +
+                                std::to_string(calib.width) + "x" + std::to_string(calib.height));
+  }
+  cv::Mat rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  return rgb;
+}
+
+/// The overlay of the image part only (a video's frames keep one size), BGR.
+cv::Mat video_overlay(const cv::Mat& rgb, const fishproj::AnyCamera<double>& camera,
+                      const std::vector<fishproj::PersonEstimate>& people) {
+  const cv::Mat overlay = ex::draw_overlay(rgb, camera, people);
+  cv::Mat bgr;
+  cv::cvtColor(overlay(cv::Rect(0, 0, rgb.cols, rgb.rows)), bgr, cv::COLOR_RGB2BGR);
+  return bgr;
+}
+
+void write_png(const std::string& path, const cv::Mat& rgb) {
+  cv::Mat bgr;
+  cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+  if (!cv::imwrite(path, bgr)) throw std::runtime_error("cannot write '" + path + "'");
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  CLI::App app{"Absolute 3D human poses from person boxes in a fisheye image"};
+  CLI::App app{"Absolute 3D human poses in fisheye images, videos and folders of images"};
   // An option given twice takes its last value (a wrapper script's defaults, then the user's).
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
-  std::string image_path, camera_path, boxes_path, out_path, projection_name = "hybrid";
-  std::string network_name = "full", model_path, joint_names_path, overlay_path, crops_dir;
-  std::string model_dir = FISHPROJ_MODEL_DIR;
-  double threshold_deg = 110.0, model_margin = 0.1;
-  int camera_index = 0, model_size = 256;
+  std::string image_path, video_path, images_dir, camera_path, boxes_path, out_path;
+  std::string projection_name = "hybrid", overlay_path, crops_dir, overlay_video_path;
+  std::string views_name = "panorama";
+  Settings s;
+  s.network_name = "full";
+  s.model_dir = FISHPROJ_MODEL_DIR;
+  double threshold_deg = 110.0, view_resolution = 0, tilt_deg = 0, images_fps = 10;
+  int camera_index = 0, threads = 0;
+  std::size_t max_frames = 0;
   bool verbose = false;
-  app.add_option("--image", image_path, "input fisheye image")->required();
+  auto* image_opt = app.add_option("--image", image_path, "input fisheye image");
+  auto* video_opt = app.add_option("--video", video_path, "input fisheye video (JSON lines out)");
+  auto* images_opt =
+      app.add_option("--images", images_dir, "folder of fisheye images, one frame each");
   app.add_option("--camera", camera_path, "calibration file (basalt JSON, Kalibr or OpenCV YAML)")
       ->required();
   app.add_option("--camera-index", camera_index, "camera of a multi-camera file")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  app.add_option("--boxes", boxes_path, "JSON list of [x, y, w, h] person boxes")->required();
-  app.add_option("--out", out_path, "poses JSON to write")->required();
+  auto* boxes_opt = app.add_option("--boxes", boxes_path, "JSON list of [x, y, w, h] person boxes");
+  auto* detect_opt = app.add_option("--detect", s.detect_spec,
+                                    std::string("find the people: ") + ex::detector_specs());
+  app.add_option("--views", views_name, "where --detect looks: panorama, pinhole or raw")
+      ->check(CLI::IsMember({"panorama", "pinhole", "raw"}))
+      ->capture_default_str();
+  app.add_option("--view-resolution", view_resolution,
+                 "the views' pixels per radian (0: the lens's own on its axis)")
+      ->check(ex::finite_non_negative())
+      ->capture_default_str();
+  app.add_option("--tilt", tilt_deg,
+                 "the camera's optical axis this many degrees below the horizon: the views and "
+                 "the crops are levelled by it")
+      ->check(CLI::Range(-89.0, 89.0))
+      ->capture_default_str();
+  app.add_option("--out", out_path, "poses JSON to write (JSON lines for --video, --images)")
+      ->required();
   app.add_option("--projection", projection_name, "ph, ef, ds, cc, ec or hybrid")
       ->capture_default_str();
   app.add_option("--threshold", threshold_deg, "hybrid threshold (MBBA, degrees)")
-      ->check(fishproj::examples::finite_positive())
+      ->check(ex::finite_positive())
       ->capture_default_str();
-  app.add_option("--network", network_name, "BlazePose variant: lite, full, heavy")
+  app.add_option("--network", s.network_name, "BlazePose variant: lite, full, heavy")
       ->capture_default_str();
-  app.add_option("--model-dir", model_dir, "folder of the BlazePose ONNX models")
+  app.add_option("--model-dir", s.model_dir, "folder of the BlazePose ONNX models")
       ->capture_default_str();
-  auto* model_opt = app.add_option("--model", model_path, "a MeTRAbs-style ONNX model instead");
-  app.add_option("--joint-names", joint_names_path, "--model's joint names, one a line")
+  auto* model_opt = app.add_option("--model", s.model_path, "a MeTRAbs-style ONNX model instead");
+  app.add_option("--joint-names", s.joint_names_path, "--model's joint names, one a line")
       ->needs(model_opt);
-  app.add_option("--model-size", model_size, "--model's square input size")
+  app.add_option("--model-size", s.model_size, "--model's square input size")
       ->needs(model_opt)
       ->capture_default_str();
-  app.add_option("--model-margin", model_margin, "--model's crop margin around the box")
+  app.add_option("--model-margin", s.model_margin, "--model's crop margin around the box")
       ->needs(model_opt)
-      ->check(fishproj::examples::finite_non_negative())
+      ->check(ex::finite_non_negative())
       ->capture_default_str();
-  app.add_option("--overlay", overlay_path, "overlay PNG to write");
-  app.add_option("--crops", crops_dir, "folder to write each person's crop to");
+  app.add_option("--overlay", overlay_path, "--image: overlay PNG to write")->needs(image_opt);
+  app.add_option("--crops", crops_dir, "--image: folder to write each person's crop to")
+      ->needs(image_opt);
   fishproj::AntiAlias anti_alias = fishproj::PersonOptions().warp.anti_alias;
   app.add_option("--anti-alias", anti_alias, "the crops' anti-aliasing: none, supersample, pyramid")
-      ->transform(CLI::CheckedTransformer(fishproj::examples::anti_alias_names(), CLI::ignore_case))
+      ->transform(CLI::CheckedTransformer(ex::anti_alias_names(), CLI::ignore_case))
       ->capture_default_str();
   app.add_flag("--verbose", verbose, "print the time of each stage per person");
+  app.add_option("--threads", threads, "streams: frames in parallel (0: all cores)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--max-frames", max_frames, "streams: at most this many frames (0: all)")
+      ->capture_default_str();
+  app.add_option("--fps", images_fps, "--images: frames per second, for time_s")
+      ->check(ex::finite_positive())
+      ->capture_default_str();
+  auto* overlay_video_opt =
+      app.add_option("--overlay-video", overlay_video_path,
+                     "streams: overlay video to write (.mp4: mp4v, .avi: MJPG)");
   CLI11_PARSE(app, argc, argv);
 
   try {
-    cv::setNumThreads(1);
+    const int inputs =
+        int(image_opt->count() > 0) + int(video_opt->count() > 0) + int(images_opt->count() > 0);
+    if (inputs != 1) {
+      throw std::invalid_argument("give exactly one of --image, --video, --images");
+    }
+    if ((boxes_opt->count() > 0) == (detect_opt->count() > 0)) {
+      throw std::invalid_argument(
+          "give exactly one of --boxes (person boxes in a file) and --detect (" +
+          std::string(ex::detector_specs()) + ")");
+    }
+    const bool streaming = image_opt->count() == 0;
+    if (!streaming && overlay_video_opt->count() > 0) {
+      throw std::invalid_argument("--overlay-video is for --video and --images");
+    }
+    cv::setNumThreads(1);  // the streams run frames in parallel; OpenCV's own threads would compete
     // Camera.
     const auto calibrations = fishproj::io::read_calibration(camera_path);
     if (camera_index >= int(calibrations.size())) {
@@ -92,95 +340,114 @@ int main(int argc, char** argv) {
     }
     const fishproj::io::CameraCalibration& calib = calibrations[std::size_t(camera_index)];
     const fishproj::AnyCamera<double>& camera = calib.camera;
-    // Image.
-    const cv::Mat bgr = cv::imread(image_path, cv::IMREAD_COLOR);
-    if (bgr.empty()) throw std::invalid_argument("cannot read image '" + image_path + "'");
-    if (bgr.cols != calib.width || bgr.rows != calib.height) {
-      throw std::invalid_argument("the image is " + std::to_string(bgr.cols) + "x" +
-                                  std::to_string(bgr.rows) + ", the camera " +
-                                  std::to_string(calib.width) + "x" + std::to_string(calib.height));
-    }
-    cv::Mat rgb;
-    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-    // Boxes and options.
-    const std::vector<fishproj::Box> boxes = fishproj::examples::read_boxes(boxes_path);
-    fishproj::PersonOptions options;
-    options.rule = fishproj::HybridRule::degrees(threshold_deg);
-    options.warp.anti_alias = anti_alias;
+    // Options.
+    s.person.rule = fishproj::HybridRule::degrees(threshold_deg);
+    s.person.warp.anti_alias = anti_alias;
     std::string upper = projection_name;
     std::transform(upper.begin(), upper.end(), upper.begin(),
                    [](unsigned char c) { return char(std::toupper(c)); });
-    if (upper != "HYBRID") options.projection = fishproj::parse_projection(upper);
-    // Network.
-    using Network =
-        std::variant<fishproj::examples::BlazePoseNetwork, fishproj::examples::OnnxPoseNetwork>;
-    Network network = model_path.empty()
-                          ? Network(fishproj::examples::BlazePoseNetwork(model_dir, network_name))
-                          : Network(fishproj::examples::OnnxPoseNetwork(
-                                model_path, joint_names_path, model_size, model_margin));
-    if (!model_path.empty() && joint_names_path.empty()) {
-      throw std::invalid_argument("--model needs --joint-names");
-    }
-    const auto view = fishproj::interop::view<const std::uint8_t>(rgb);
-    std::vector<fishproj::PersonEstimate> people;
-    std::string network_label;
-    std::vector<std::string> names;
-    std::visit(
-        [&](auto& net) {
-          network_label = net.name();
-          names = net.joint_names();
-          for (std::size_t i = 0; i < boxes.size(); ++i) {
-            try {
-              people.push_back(fishproj::estimate_person(net, camera, view, boxes[i], options));
-            } catch (const std::invalid_argument& e) {
-              throw std::invalid_argument("box " + std::to_string(i) + " " +
-                                          fishproj::examples::box_text(boxes[i]) + ": " + e.what());
-            }
-            const auto& p = people.back();
-            if (verbose) {
-              std::printf(
-                  "person %zu: %s, MBBA %.1f deg, crop camera %.3f ms, warp %.3f ms, network "
-                  "%.3f ms, solve %.3f ms\n",
-                  i, std::string(fishproj::short_name(p.projection)).c_str(),
-                  p.mbba_rad * 180 / double(EIGEN_PI), p.times.crop_camera_ms, p.times.warp_ms,
-                  p.times.network_ms, p.times.solve_ms);
-            }
-          }
-        },
-        network);
+    if (upper != "HYBRID") s.person.projection = fishproj::parse_projection(upper);
+    s.detect.views = ex::parse_detect_views(views_name);
+    s.detect.view.pixels_per_radian = view_resolution;
+    const double t = tilt_deg * double(EIGEN_PI) / 180;
+    // The camera's axis in the level frame (y down) is (0, sin t, cos t).
+    s.detect.view.R_level_cam =
+        fishproj::look_at(Eigen::Vector3d(0, std::sin(t), std::cos(t))).transpose();
+    s.up = s.detect.view.R_level_cam.transpose() * Eigen::Vector3d(0, -1, 0);
+    if (!boxes_path.empty()) s.boxes = ex::read_boxes(boxes_path);
 
-    const nlohmann::json doc =
-        fishproj::examples::poses_json(image_path, calib, network_label, names, people);
+    if (!streaming) {
+      const cv::Mat bgr = cv::imread(image_path, cv::IMREAD_COLOR);
+      if (bgr.empty()) throw std::invalid_argument("cannot read image '" + image_path + "'");
+      const cv::Mat rgb = to_rgb(bgr, calib);
+      Worker worker(s);
+      const FrameOutput f = worker.run(rgb, camera, verbose);
+      for (const std::string& w : f.skipped) std::fprintf(stderr, "fishproj_pose: %s\n", w.c_str());
+      std::ofstream out(out_path);
+      out << frame_json(image_path, calib, worker, s, f).dump(1) << "\n";
+      if (!out) throw std::runtime_error("cannot write '" + out_path + "'");
+      if (!crops_dir.empty()) {
+        std::filesystem::create_directories(crops_dir);
+        for (std::size_t i = 0; i < f.people.size(); ++i) {
+          write_png(crops_dir + "/person_" + std::to_string(i) + ".png",
+                    fishproj::interop::to_mat(f.people[i].crop_rgb.view()));
+        }
+      }
+      if (!overlay_path.empty()) write_png(overlay_path, ex::draw_overlay(rgb, camera, f.people));
+      for (std::size_t i = 0; i < f.people.size(); ++i) {
+        const auto& p = f.people[i];
+        char score[32] = "";
+        if (std::isfinite(f.scores[i]))
+          std::snprintf(score, sizeof score, ", score %.2f", f.scores[i]);
+        std::printf("person %zu: %s crop, MBBA %.1f deg, presence %.2f, root at %.2f m%s\n", i,
+                    std::string(fishproj::short_name(p.projection)).c_str(),
+                    p.mbba_rad * 180 / double(EIGEN_PI), p.prediction.presence,
+                    p.root_mm().norm() / 1000, score);
+      }
+      std::printf("%zu people -> %s%s%s\n", f.people.size(), out_path.c_str(),
+                  overlay_path.empty() ? "" : ", ", overlay_path.c_str());
+      return 0;
+    }
+
+    // Streams. The source opens first: an empty folder or an unreadable video is an error
+    // before any model is loaded; one worker is built here so that a missing model is one too.
+    std::unique_ptr<ex::stream::FrameSource> source;
+    if (!video_path.empty()) {
+      source = std::make_unique<ex::stream::VideoSource>(video_path, max_frames);
+    } else {
+      source = std::make_unique<ex::stream::FolderSource>(images_dir, images_fps, max_frames);
+    }
+    auto first = std::make_unique<Worker>(s);
+    tbb::enumerable_thread_specific<std::unique_ptr<Worker>> workers(
+        [&s] { return std::make_unique<Worker>(s); });
+    workers.local() = std::move(first);
+    const bool want_overlay = !overlay_video_path.empty();
+    const auto process = [&](const ex::stream::Frame& frame) {
+      const cv::Mat rgb = to_rgb(frame.bgr, calib);
+      Worker& worker = *workers.local();
+      const FrameOutput f = worker.run(rgb, camera, false);
+      ex::stream::FrameResult r;
+      r.json = frame_json(frame.source, calib, worker, s, f);
+      if (want_overlay) r.overlay_bgr = video_overlay(rgb, camera, f.people);
+      return r;
+    };
     std::ofstream out(out_path);
-    out << doc.dump(1) << "\n";
     if (!out) throw std::runtime_error("cannot write '" + out_path + "'");
-    if (!crops_dir.empty()) {
-      std::filesystem::create_directories(crops_dir);
-      for (std::size_t i = 0; i < people.size(); ++i) {
-        const std::string path = crops_dir + "/person_" + std::to_string(i) + ".png";
-        cv::Mat crop_bgr;
-        cv::cvtColor(fishproj::interop::to_mat(people[i].crop_rgb.view()), crop_bgr,
-                     cv::COLOR_RGB2BGR);
-        if (!cv::imwrite(path, crop_bgr)) throw std::runtime_error("cannot write '" + path + "'");
+    cv::VideoWriter video;
+    if (want_overlay) {
+      const std::string ext = std::filesystem::path(overlay_video_path).extension().string();
+      const int fourcc = ext == ".avi" ? cv::VideoWriter::fourcc('M', 'J', 'P', 'G')
+                                       : cv::VideoWriter::fourcc('m', 'p', '4', 'v');
+      if (!video.open(overlay_video_path, fourcc, source->fps(),
+                      cv::Size(calib.width, calib.height))) {
+        throw std::runtime_error("cannot write video '" + overlay_video_path + "'");
       }
     }
-    if (!overlay_path.empty()) {
-      const cv::Mat overlay = fishproj::examples::draw_overlay(rgb, camera, people);
-      cv::Mat overlay_bgr;
-      cv::cvtColor(overlay, overlay_bgr, cv::COLOR_RGB2BGR);
-      if (!cv::imwrite(overlay_path, overlay_bgr)) {
-        throw std::runtime_error("cannot write '" + overlay_path + "'");
+    const bool terminal = isatty(fileno(stderr)) != 0;
+    ex::stream::Progress progress(source->size(), terminal);
+    const auto write = [&](const ex::stream::FrameResult& r) {
+      out << ex::stream::frame_line(r).dump() << "\n";
+      if (!out) throw std::runtime_error("cannot write '" + out_path + "'");
+      if (!r.json.empty() && r.json.contains("skipped")) {
+        for (const auto& w : r.json["skipped"]) {
+          progress.message("frame " + std::to_string(r.index) + ": " + w.get<std::string>());
+        }
       }
-    }
-    for (std::size_t i = 0; i < people.size(); ++i) {
-      const auto& p = people[i];
-      std::printf("person %zu: %s crop, MBBA %.1f deg, presence %.2f, root at %.2f m\n", i,
-                  std::string(fishproj::short_name(p.projection)).c_str(),
-                  p.mbba_rad * 180 / double(EIGEN_PI), p.prediction.presence,
-                  p.root_mm().norm() / 1000);
-    }
-    std::printf("%zu people -> %s%s%s\n", people.size(), out_path.c_str(),
-                overlay_path.empty() ? "" : ", ", overlay_path.c_str());
+      if (want_overlay) {
+        // A frame without a result keeps the video's timing: its pixels, or black.
+        if (!r.overlay_bgr.empty()) {
+          video.write(r.overlay_bgr);
+        } else {
+          video.write(cv::Mat(calib.height, calib.width, CV_8UC3, cv::Scalar(0, 0, 0)));
+        }
+      }
+    };
+    const auto summary = ex::stream::run_stream(*source, process, write, threads, &progress);
+    progress.finish();
+    std::printf("%zu frames (%zu with errors) in %.2f s, %.2f frames/s -> %s%s%s\n", summary.frames,
+                summary.errors, summary.seconds,
+                summary.seconds > 0 ? double(summary.frames) / summary.seconds : 0.0,
+                out_path.c_str(), want_overlay ? ", " : "", overlay_video_path.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fishproj_pose: %s\n", e.what());
     return 1;

@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
-# Sets up, builds fishproj's examples and runs the main job on its embedded default: absolute 3D
+# Sets up, builds fishproj's examples and runs the main job on its embedded default: the people
+# found by BlazePose's person detector through pinhole views of the lens and their absolute 3D
 # poses with BlazePose on the sample fisheye image (made from opencv-doc's basketball1.png and the
-# committed camera and boxes of examples/data/sample/): out/poses.json and the overlay picture
-# out/overlay.png. Then the synthetic projection study (table on the terminal, out/study.json,
-# figures in out/plots/) and the five-model person crops of the embedded scene (out/crops.png).
+# committed camera of examples/data/sample/): out/poses.json and the overlay picture
+# out/overlay.png. Then the sample stream (40 frames of opencv-doc's vtest.avi re-rendered into the
+# lens looking 20 degrees down; its people, small and seen from above, are found by OpenCV's HOG
+# detector through a panorama), on all cores: out/stream.jsonl (a JSON line per frame) and the
+# overlay video out/stream_overlay.mp4. Then the synthetic projection study (table on the terminal,
+# out/study.json, figures in out/plots/) and the five-model person crops of the embedded scene
+# (out/crops.png).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -15,8 +20,12 @@ cmake --build build -j "$(nproc)" --target fishproj_make_sample fishproj_pose fi
 mkdir -p out
 ./build/examples/fishproj_make_sample --out out/sample
 ./build/examples/fishproj_pose --image out/sample/basketball_ds.png \
-  --camera examples/data/sample/camera.json --boxes examples/data/sample/boxes.json \
+  --camera examples/data/sample/camera.json --detect blazepose --views pinhole \
   --out out/poses.json --overlay out/overlay.png --verbose
+./build/examples/fishproj_make_sample --video out/sample/vtest_ds.avi --frames 40
+./build/examples/fishproj_pose --video out/sample/vtest_ds.avi \
+  --camera examples/data/sample/camera.json --detect hog --tilt 20 \
+  --out out/stream.jsonl --overlay-video out/stream_overlay.mp4
 ./build/examples/fishproj_fov
 ./build/examples/fishproj_crops --out out/crops.png
 ./build/examples/fishproj_study --json out/study.json "$@"
