@@ -5,8 +5,12 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <typeinfo>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "bindings.hpp"
 
@@ -203,6 +207,23 @@ py::array owned_array(std::unique_ptr<Owner> owner, const T* data, std::vector<p
   return py::array(py::dtype::of<T>(), std::move(shape), std::move(strides), data, base);
 }
 
+/// Asks the kernel to back [data, data + bytes) with transparent huge pages (where the system
+/// leaves that to madvise, as Debian's default does), as numpy does for its own large arrays:
+/// a fresh Jacobian buffer of a million points (48 MB) otherwise costs its writer a page fault
+/// per 4 KiB, several times the time of the projection itself. A hint only: failures are ignored.
+inline void advise_huge_pages(void* data, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t(1) << 21;
+  if (bytes < 4 * kHuge) return;
+  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)data;
+  (void)bytes;
+#endif
+}
+
 /// project (KIn = 3, KOut = 2) or unproject (2, 3) of every row of `input`.
 template <int KIn, int KOut, class T>
 py::tuple batch(const AnyCamera<T>& camera, const py::array& input, bool jacobians, int threads) {
@@ -214,7 +235,8 @@ py::tuple batch(const AnyCamera<T>& camera, const py::array& input, bool jacobia
   py::array_t<T> out = new_array<T>({py::ssize_t(n), KOut});
   auto valid = py::array_t<bool>(py::ssize_t(n));
   using Out = Eigen::Matrix<T, KOut, Eigen::Dynamic>;
-  auto jac = jacobians ? std::make_unique<Out>() : nullptr;
+  auto jac = jacobians ? std::make_unique<Out>(KOut, KIn * n) : nullptr;
+  if (jac) advise_huge_pages(jac->data(), std::size_t(jac->size()) * sizeof(T));
   {
     const Eigen::Map<const Eigen::Matrix<T, KIn, Eigen::Dynamic>, 0, Eigen::OuterStride<>> points(
         in.data, KIn, n, Eigen::OuterStride<>(in.stride));
