@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/LU>  // inverse()
 #include <cstddef>
 
 #include "fishproj/camera/common.hpp"

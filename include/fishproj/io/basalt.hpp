@@ -23,6 +23,7 @@
 /// are neither read nor written, and are needed beside the camera part for basalt's VIO.
 #pragma once
 
+#include <Eigen/Geometry>  // Quaterniond
 #include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>

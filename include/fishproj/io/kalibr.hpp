@@ -40,6 +40,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <Eigen/Geometry>  // Isometry3d::inverse()
 #include <string>
 #include <utility>
 #include <vector>

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross()
 #include <cmath>
 #include <limits>
 #include <string_view>

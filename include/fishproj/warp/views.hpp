@@ -16,6 +16,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/LU>  // determinant()
 #include <algorithm>
 #include <cmath>
 #include <limits>

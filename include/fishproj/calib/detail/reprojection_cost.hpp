@@ -14,6 +14,7 @@
 #include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross()
 
 namespace fishproj::detail::calib {
 

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/LU>  // determinant()
 #include <cmath>
 
 #include "fishproj/camera/common.hpp"
