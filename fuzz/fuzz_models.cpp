@@ -34,9 +34,11 @@ template <template <class> class... M>
 struct ModelList {
   static constexpr int kSize = sizeof...(M);
 };
-using kModels = ModelList<fishproj::Pinhole, fishproj::Equidistant, fishproj::DoubleSphere,
-                          fishproj::CentralCylindrical, fishproj::EquidistantCylindrical,
-                          fishproj::KannalaBrandt4>;
+using kModels =
+    ModelList<fishproj::Pinhole, fishproj::Equidistant, fishproj::DoubleSphere,
+              fishproj::CentralCylindrical, fishproj::EquidistantCylindrical,
+              fishproj::KannalaBrandt4, fishproj::UnifiedCamera, fishproj::ExtendedUnifiedCamera,
+              fishproj::FieldOfView, fishproj::PinholeRadTan, fishproj::Omnidirectional>;
 
 constexpr int kMaxInputs = 16;
 

@@ -15,8 +15,8 @@ DATA = HERE.parent / "tests" / "data" / "io"
 
 # Reader bytes, as in fuzz_readers.cpp.
 BASALT, KALIBR, OPENCV, ANY = 0, 1, 2, 3
-# Model order, as in fuzz_models.cpp: float models are 0..5, double models 6..11.
-MODELS = ["pinhole", "equidistant", "ds", "cc", "ec", "kb4"]
+# Model order, as in fuzz_models.cpp: float models are 0..10, double models 11..21.
+MODELS = ["pinhole", "equidistant", "ds", "cc", "ec", "kb4", "ucm", "eucm", "fov", "radtan", "omni"]
 
 
 def write(folder, name, data):
@@ -71,14 +71,30 @@ CAMERAS = {
     "ec": [[100, 100, 320, 240]],
     "kb4": [[380, 380, 640, 400, 0.01, -0.002, 0.0004, -0.00005],
             [300, 300, 320, 240, -0.3, 0.1, -0.02, 0.001]],
+    # A wide unified lens (alpha > 0.5: the image is a disk) and a narrow one.
+    "ucm": [[250, 250, 320, 240, 0.6], [300, 300, 320, 240, 0.3]],
+    "eucm": [[158, 158, 255, 257, 0.6, 1.1], [300, 300, 320, 240, 0.4, 0.8]],
+    # A fisheye's w and a w near pi (the projection reaches far behind the camera).
+    "fov": [[300, 300, 320, 240, 0.92], [250, 250, 320, 240, 2.8]],
+    # EuRoC's radtan lens (k3 = 0), and a strong barrel distortion whose polynomial folds back
+    # inside the image (the unprojection's domain edge, and pixels that need the log-r start).
+    "radtan": [[458.654, 457.296, 367.215, 248.375, -0.2834, 0.07396, 0.000194, 1.76e-05, 0],
+               [300, 300, 320, 240, -0.3, 0.1, 0.001, -0.001, -0.02]],
+    # Mei's omnidirectional model: a catadioptric xi > 1 and a fisheye xi < 1.
+    "omni": [[760, 760, 320, 240, 1.5, -0.2, 0.1, 0.001, 0.001],
+             [300, 300, 320, 240, 0.8, 0.05, -0.01, 0.0, 0.0]],
 }
+# Pixels far outside the image, where the radial-tangential unprojection first solves for the
+# radius in log r (detail::RadTan::undistort): for the models with that distortion.
+FAR_RECORDS = [(320 + 4000, 240 + 3000, 1), (320 - 9000, 240, 2), (320, 240 + 3e5, -1)]
 
 
 def models():
     for name, cams in CAMERAS.items():
         for params in cams:
+            records = RECORDS + (FAR_RECORDS if name in ("radtan", "omni") else [])
             for double in (False, True):
-                model_seed(name, double, params, RECORDS)
+                model_seed(name, double, params, records)
     # Once returned true with infinite outputs: extreme parameters that passed params_valid().
     model_seed("cc", True, [200, 5.43e-312, 1.86e-307, 0], [(0, 0, 1)])
     model_seed("pinhole", True, [300, 4.46e304, 320, 240], [(1, 2, 3), (320, 240, 1)])
@@ -91,6 +107,20 @@ def models():
     # imprecise_projection); its round trip missed by more than the conditioning allows.
     model_seed("ds", False, [300, 300, 320, -0.2, -1, 0.001],
                [(0, -1258291.125, 4.17e-08), (320, 240, 1), (330, 250, 7)])
+    # FOV, w = 9.46e-31 (float) and 2.4e-259 (double): the scaled point (2 t x, 2 t y, z)
+    # underflowed and valid points got an infinite or NaN pixel (whose NaN also made uv differ
+    # with and without Jacobians); w below FieldOfView::min_w() is now invalid, and the
+    # validity is that of the scaled point.
+    model_seed("fov", False, [300, 300, 320, 240, 9.46e-31], [(0.031, -0.02, -1), (1, 2, 3)])
+    model_seed("fov", True, [300, 300, 320, 7.46e-316, 2.37e-259],
+               [(4.667e-62, -2.3537e-185, 4.0697e-312), (1, 2, 3)])
+    # KB4 (float), fy = 2.5e7 >> fx = 380, a point just off the negative axis: the point
+    # Jacobian's radial entry came out of g + w q0^2 with g >> its value, and the batch one
+    # (atan2 an ulp from std's) differed from the scalar by 8e-4 of it
+    # (detail::radial_jacobian()). The input as the fuzzer found it.
+    write("models", "kb4_float_radial_jacobian", bytes.fromhex(
+        "050000be430000be4b000044000008004500db430ad7230000c072400000c072400000000000c07240"
+        "000000c8db430ad72300c8db430ad73c6f1203bb17b7d13917000000"))
 
 
 if __name__ == "__main__":

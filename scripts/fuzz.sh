@@ -7,7 +7,9 @@
 #                                        # same inputs every run (about 30 s each; 2-3 min with
 #                                        # the build)
 #   bash scripts/fuzz.sh --seconds 600   # longer runs, on demand, random seeds
-#   bash scripts/fuzz.sh --seconds 600 fuzz_models   # one harness
+#   bash scripts/fuzz.sh --seconds 600 fuzz_models fuzz_models_native
+#                                        # before merging a change to a camera model or a batch
+#                                        # kernel: 10 minutes per model harness
 # Harnesses: fuzz_readers and fuzz_models by default; fuzz_models_native (the models built with
 # -march=native: the AVX2 / AVX-512 batch kernels) on demand. With --seconds, inputs that reach
 # new code are kept in build-fuzz/corpus/<name>/ (not committed) and seed the next such run.
@@ -18,7 +20,7 @@ harnesses=()
 while (($#)); do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
-    -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
     *) harnesses+=("$1"); shift ;;
   esac
 done

@@ -112,6 +112,93 @@ TEST(CameraExtremeCases, FoundByFuzzing) {
   EXPECT_FALSE(KannalaBrandt4<double>(k).project(Eigen::Vector3d(1, 2, 3), uv));
 }
 
+// The inputs that broke the contract of the other models or a batch kernel, found by fuzzing
+// them (fuzz/corpus/models holds them as seeds too).
+TEST(CameraExtremeCases, FoundByFuzzingTheOtherModels) {
+  // FOV, float: w = 9.46e-31 is below FieldOfView::min_w(); at w = 1e-6 a small point just off
+  // the negative axis, whose scaled point (2 t x, 2 t y, z) squares to zero, is invalid (it
+  // was valid with a NaN pixel), and a point 135 degrees off the axis is valid and finite
+  // (its pixel 3e6 focal lengths out, pi / w).
+  Eigen::Vector2f uv_f;
+  Eigen::Matrix<float, 2, 3> d_f;
+  Eigen::Matrix<float, 2, 5> d_fov;
+  const auto fov = [](float w) {
+    return FieldOfView<float>((FieldOfView<float>::Params() << 300, 300, 320, 240, w).finished());
+  };
+  EXPECT_FALSE(fov(9.46e-31f).params_valid());
+  EXPECT_FALSE(fov(1e-6f).project(Eigen::Vector3f(1.3e-19f, 0, -1e-12f), uv_f, &d_f, &d_fov));
+  ASSERT_TRUE(fov(1e-6f).project(Eigen::Vector3f(1, -0.5f, -1), uv_f, &d_f, &d_fov));
+  EXPECT_TRUE(uv_f.allFinite() && d_f.allFinite() && d_fov.allFinite());
+
+  // KB4, float, fy = 2.5e7 >> fx = 380, a point 3e-5 rad off the negative axis: the point
+  // Jacobian's radial entry (row v) is 1e4 times smaller than the tangential one it was once
+  // computed from (g + w q^2); the scalar and the batch Jacobians are now within 64 ulps of
+  // their largest entry of each other and of the double model's.
+  KannalaBrandt4<float>::Params kf;
+  kf << 380, 2.4903680e7f, 6.2448137e-39f, 2048.5f, 9.4300978e-33f, 1.2856913e-41f, 5.9186363e-39f,
+      3.79296875f;
+  const KannalaBrandt4<float> kb4(kf);
+  const Eigen::Vector3f point(0, 3.79296875f, -131072);
+  ASSERT_TRUE(kb4.project(point, uv_f, &d_f));
+  Eigen::Vector2d uv_d;
+  Eigen::Matrix<double, 2, 3> d_d;
+  ASSERT_TRUE(KannalaBrandt4<double>(kf.cast<double>()).project(point.cast<double>(), uv_d, &d_d));
+  const double eps_f = std::numeric_limits<float>::epsilon();
+  const double tolerance = 64 * eps_f * d_d.cwiseAbs().maxCoeff();
+  EXPECT_LT((d_f.cast<double>() - d_d).cwiseAbs().maxCoeff(), tolerance) << d_f << "\n" << d_d;
+  Points3<float> points(3, 1);
+  points.col(0) = point;
+  Points2<float> uv_batch(2, 1), d_batch;
+  ValidMask valid(1);
+  project_points(kb4, points, uv_batch, valid, &d_batch);
+  ASSERT_TRUE(valid(0));
+  EXPECT_LT((d_batch.cast<double>() - d_f.cast<double>()).cwiseAbs().maxCoeff(), tolerance);
+
+  // radtan, float: a pixel 4e5 normalised units from the centre, within image_norm2_in_range(),
+  // had an infinite d ray / d k3 (r^7); such radii are now outside the domain.
+  PinholeRadTan<float>::Params rt;
+  rt << 458.654f, 457.296f, 367.215f, 0, 0, 0, 0, 0, 0;
+  Eigen::Vector3f ray_f;
+  Eigen::Matrix<float, 3, 2> dr_f;
+  Eigen::Matrix<float, 3, 9> dr_rt;
+  EXPECT_FALSE(
+      PinholeRadTan<float>(rt).unproject(Eigen::Vector2f(0, -2.0e8f), ray_f, &dr_f, &dr_rt));
+  ASSERT_TRUE(PinholeRadTan<float>(rt).unproject(Eigen::Vector2f(0, -4e5f), ray_f, &dr_f, &dr_rt));
+  EXPECT_TRUE(ray_f.allFinite() && dr_f.allFinite() && dr_rt.allFinite());
+
+  // EUCM: a subnormal beta (double) is below min_beta(), 1.6e29 (float) above max_beta(); at
+  // beta = 1e6 a far pixel made mz^2 overflow and the ray zero, flagged valid.
+  ExtendedUnifiedCamera<double>::Params eu;
+  eu << 300, 300, 320, 240, 0.4, 2.23e-309;
+  EXPECT_FALSE(ExtendedUnifiedCamera<double>(eu).params_valid());
+  ExtendedUnifiedCamera<float>::Params eu_f;
+  eu_f << 160, 158, 3, -1, 0.5, 1.58e29f;
+  EXPECT_FALSE(ExtendedUnifiedCamera<float>(eu_f).params_valid());
+  eu_f[5] = 1e6f;
+  const ExtendedUnifiedCamera<float> eucm(eu_f);
+  for (const Eigen::Vector2f& px :
+       {Eigen::Vector2f(3, -1), Eigen::Vector2f(6, -1), Eigen::Vector2f(3e9f, 1.1f),
+        Eigen::Vector2f(-102287.555f, -102287.555f)}) {
+    if (eucm.unproject(px, ray_f, &dr_f)) {
+      EXPECT_NEAR(ray_f.cast<double>().norm(), 1, 64 * eps_f) << px.transpose();
+      EXPECT_TRUE(dr_f.allFinite()) << px.transpose();
+    }
+  }
+
+  // Omni, float, xi = 240: z = f - xi cancelled (a ray 1e-5 off unit length); xi = 1.6e31 is
+  // above max_xi().
+  Omnidirectional<float>::Params om;
+  om << 760, 760, 320, 0, 240.078125f, 7.05e-38f, -0.2f, 0.1f, 0.001f;
+  const Omnidirectional<float> omni(om);
+  for (const Eigen::Vector3f& p : {Eigen::Vector3f(1, 1, 2), Eigen::Vector3f(145, 200, 0)}) {
+    ASSERT_TRUE(omni.project(p, uv_f)) << p.transpose();
+    ASSERT_TRUE(omni.unproject(uv_f, ray_f)) << p.transpose();
+    EXPECT_NEAR(ray_f.cast<double>().norm(), 1, 64 * eps_f) << p.transpose();
+  }
+  om[4] = 1.6e31f;
+  EXPECT_FALSE(Omnidirectional<float>(om).params_valid());
+}
+
 /// Values of every sign and magnitude T holds, 10^-e to 10^e in steps of 10^step, and 0.
 template <class T>
 std::vector<T> magnitudes(int step) {

@@ -209,11 +209,11 @@ TEST(IoExtra, MalformedKalibrAndBasaltFilesAreClearErrors) {
   expect_error(kalibr_cam("omni", "1.7, 1500, 1490, 640, 480", "fov", "0.9"),
                "cam0.distortion_model", "'fov' with camera_model 'omni' is not supported");
   expect_error(kalibr_cam("eucm", "0.6, 0, 300, 300, 320, 240", "none", ""), "cam0.intrinsics[1]",
-               "is not positive");
+               "out of range [0.01, 1.0e+06]");
   expect_error(kalibr_cam("eucm", "1.6, 1, 300, 300, 320, 240", "none", ""), "cam0.intrinsics[0]",
                "out of range [0, 1]");
   expect_error(kalibr_cam("pinhole", "300, 300, 320, 240", "fov", "4.0"),
-               "cam0.distortion_coeffs[0]", "out of range (0, pi)");
+               "cam0.distortion_coeffs[0]", "out of range [1.0e-06, pi)");
   expect_error(kalibr_cam("pinhole", "300, 300, 320, 240", "radtan", "0.1, .inf, 0, 0"),
                "cam0.distortion_coeffs[1]", "not finite");
   expect_error(kalibr_cam("pinhole", "300, 300, 320, 240", "radtan", "0.1, 0.01"),
@@ -235,7 +235,7 @@ TEST(IoExtra, MalformedKalibrAndBasaltFilesAreClearErrors) {
                "value0.intrinsics[0].intrinsics.alpha", "missing");
   expect_error(basalt(R"({"camera_type": "eucm", "intrinsics": {"fx": 300, "fy": 300, "cx": 320,
                "cy": 240, "alpha": 0.6, "beta": -1}})"),
-               "value0.intrinsics[0].intrinsics.beta", "is not positive");
+               "value0.intrinsics[0].intrinsics.beta", "out of range [0.01, 1.0e+06]");
   expect_error(basalt(R"({"camera_type": "fov", "intrinsics": {"fx": 300, "fy": 300, "cx": 320,
                "cy": 240, "w": 0.9, "xi": 0.1}})"),
                "value0.intrinsics[0].intrinsics.xi", "not a parameter of camera type 'fov'");

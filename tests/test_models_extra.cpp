@@ -398,11 +398,19 @@ TYPED_TEST(ExtraModelsTest, NanInfinityOriginAndBadParametersAreInvalid) {
     if constexpr (std::is_same_v<ModelD, UnifiedCamera<double>>) {
       out_of_range.insert(out_of_range.end(), {{4, -0.01}, {4, 1.01}});
     } else if constexpr (std::is_same_v<ModelD, ExtendedUnifiedCamera<double>>) {
-      out_of_range.insert(out_of_range.end(), {{4, -0.01}, {4, 1.01}, {5, 0.0}, {5, -1.0}});
+      out_of_range.insert(out_of_range.end(), {{4, -0.01},
+                                               {4, 1.01},
+                                               {5, 0.0},
+                                               {5, -1.0},
+                                               {5, 0.0099},
+                                               {5, 2e-309},
+                                               {5, 1.01e6},
+                                               {5, 1.6e29}});
     } else if constexpr (std::is_same_v<ModelD, FieldOfView<double>>) {
-      out_of_range.insert(out_of_range.end(), {{4, 0.0}, {4, -0.5}, {4, kPi}, {4, 4.0}});
+      out_of_range.insert(out_of_range.end(),
+                          {{4, 0.0}, {4, -0.5}, {4, kPi}, {4, 4.0}, {4, 0.99e-6}, {4, 9.46e-31}});
     } else if constexpr (std::is_same_v<ModelD, Omnidirectional<double>>) {
-      out_of_range.insert(out_of_range.end(), {{4, -0.01}});
+      out_of_range.insert(out_of_range.end(), {{4, -0.01}, {4, 1000.01}, {4, 1.6e31}});
     }
     for (const auto& [i, value] : out_of_range) {
       Model c = cam;
@@ -412,6 +420,18 @@ TYPED_TEST(ExtraModelsTest, NanInfinityOriginAndBadParametersAreInvalid) {
       EXPECT_FALSE(c.params_valid()) << "parameter " << i << " = " << value;
       EXPECT_FALSE(c.project(p, uv)) << "parameter " << i << " = " << value;
       EXPECT_FALSE(c.unproject(w, ray)) << "parameter " << i << " = " << value;
+    }
+    // The bounds themselves are in the range.
+    std::vector<std::pair<int, double>> at_bounds;
+    if constexpr (std::is_same_v<ModelD, ExtendedUnifiedCamera<double>>) {
+      at_bounds = {{5, 0.01}, {5, 1e6}};
+    }
+    if constexpr (std::is_same_v<ModelD, FieldOfView<double>>) at_bounds = {{4, 1e-6}};
+    if constexpr (std::is_same_v<ModelD, Omnidirectional<double>>) at_bounds = {{4, 1000}};
+    for (const auto& [i, value] : at_bounds) {
+      Model c = cam;
+      c.params()[i] = T(value);
+      EXPECT_TRUE(c.params_valid()) << "parameter " << i << " = " << value;
     }
   }
 }

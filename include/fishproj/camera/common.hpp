@@ -106,20 +106,23 @@ inline T series_threshold_sq() {
 }
 
 /// The off-axis angle of a point, for the models whose image radius is a function of
-/// theta = atan2(rho, z), rho = sqrt(x^2 + y^2) (equidistant, Kannala-Brandt): g = theta / rho
-/// and what the derivative of g (x, y) needs, d(g x, g y)/d(x, y) = g I + w q q^T (and
-/// dg/dz = -1 / |p|^2). Where (rho / z)^2 < sqrt(eps) in front of the camera, g comes from the
-/// series g = (1 - t/3 + t^2/5) / z, t = rho^2 / z^2 (sqrt(rho^2) would give NaN derivatives
-/// at rho = 0, and z / |p|^2 - g cancels), q = (x, y) / z and w = (-2/3 + 4t/5) / z;
-/// elsewhere q = (x, y) / rho and w = z / |p|^2 - g. q keeps the Jacobian free of the 1 / rho^2
-/// that would overflow near the axis of small points.
+/// theta = atan2(rho, z), rho = sqrt(x^2 + y^2) (equidistant, Kannala-Brandt, field of view):
+/// g = theta / rho and what the derivative of g (x, y) needs, d(g x, g y)/d(x, y) =
+/// g I + w q q^T (and dg/dz = -1 / |p|^2). Where (rho / z)^2 < sqrt(eps) in front of the camera
+/// (`series`), g comes from the series g = (1 - t/3 + t^2/5) / z, t = rho^2 / z^2 (sqrt(rho^2)
+/// would give NaN derivatives at rho = 0, and z / |p|^2 - g cancels), q = (x, y) / z and
+/// w = (-2/3 + 4t/5) / z; elsewhere q = (x, y) / rho and w = z / |p|^2 - g. q keeps the
+/// Jacobian free of the 1 / rho^2 that would overflow near the axis of small points.
+/// r = dtheta / drho = z / |p|^2, the radial slope, in both cases.
 template <class T>
 struct OffAxis {
-  T g;       ///< theta / rho
-  T theta2;  ///< theta^2
-  T w;       ///< see above
-  T q0, q1;  ///< (x, y) / s, with s = z near the axis and s = rho elsewhere
-  T gs2;     ///< (g s)^2
+  T g;          ///< theta / rho
+  T theta2;     ///< theta^2
+  T w;          ///< see above
+  T q0, q1;     ///< (x, y) / s, with s = z near the axis and s = rho elsewhere
+  T gs2;        ///< (g s)^2
+  T r;          ///< dtheta / drho = z / |p|^2
+  bool series;  ///< the near-axis series (q = (x, y) / z), else q is a unit vector
 };
 
 template <class T>
@@ -128,7 +131,9 @@ inline OffAxis<T> off_axis(const T& x, const T& y, const T& z) {
   using std::sqrt;
   const T rho2 = x * x + y * y, z2 = z * z;
   OffAxis<T> a;
-  if (z > T(0) && rho2 < series_threshold_sq<T>() * z2) {
+  a.r = z / (rho2 + z2);
+  a.series = z > T(0) && rho2 < series_threshold_sq<T>() * z2;
+  if (a.series) {
     const T t = rho2 / z2;
     const T z_inv = T(1) / z;
     a.g = z_inv * (T(1) + t * (T(-1) / T(3) + t / T(5)));
@@ -141,13 +146,38 @@ inline OffAxis<T> off_axis(const T& x, const T& y, const T& z) {
     const T rho = sqrt(rho2);
     const T theta = atan2(rho, z);
     a.g = theta / rho;
-    a.w = z / (rho2 + z2) - a.g;
+    a.w = a.r - a.g;
     a.q0 = x / rho;
     a.q1 = y / rho;
     a.theta2 = theta * theta;
     a.gs2 = a.theta2;
   }
   return a;
+}
+
+/// d(G x, G y)/d(x, y) of a radial map (x, y) -> G (x, y), G a function of rho and z, from
+/// the off_axis() of the point: `big_g` = G, `big_w` = (s^2 / rho) dG/drho (off_axis()'s w for
+/// G = g; used near the axis only), `big_r` = d(G rho)/drho, the radial slope. Near the axis it is
+/// G I + W q q^T. Elsewhere, with the unit q, G I + (R - G) q q^T, written as
+/// G q_perp q_perp^T + R q q^T: where R is far smaller than G (behind the camera, close to the
+/// negative axis, R / G ~ rho / |z|), G + (R - G) q0^2 would cancel to R with an absolute
+/// error of eps G, which a focal length fy >> fx can make larger than the Jacobian's largest
+/// entry allows.
+template <class T>
+inline Eigen::Matrix<T, 2, 2> radial_jacobian(const OffAxis<T>& a, const T& big_g, const T& big_w,
+                                              const T& big_r) {
+  Eigen::Matrix<T, 2, 2> j;
+  if (a.series) {
+    const T wq0 = big_w * a.q0, wq1 = big_w * a.q1;
+    j << big_g + wq0 * a.q0, wq0 * a.q1,  //
+        wq1 * a.q0, big_g + wq1 * a.q1;
+  } else {
+    const T q00 = a.q0 * a.q0, q01 = a.q0 * a.q1, q11 = a.q1 * a.q1;
+    const T off = (big_r - big_g) * q01;
+    j << big_g * q11 + big_r * q00, off,  //
+        off, big_g * q00 + big_r * q11;
+  }
+  return j;
 }
 
 /// The focal lengths every model takes, in pixels per normalised unit: [1e-6, 1e12]. Far

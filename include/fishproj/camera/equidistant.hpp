@@ -84,10 +84,10 @@ bool Equidistant<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::MatrixBa
   detail::write_pixel(params_, mx, my, uv);
 
   if (detail::wants(d_uv_d_point)) {
-    const T wq0 = a.w * a.q0, wq1 = a.w * a.q1;
+    // The radial slope of g (x, y) is dtheta / drho = r.
     Eigen::Matrix<T, 2, 3> d_m;
-    d_m << a.g + wq0 * a.q0, wq0 * a.q1, -x / d2,  //
-        wq1 * a.q0, a.g + wq1 * a.q1, -y / d2;
+    d_m.template leftCols<2>() = detail::radial_jacobian(a, a.g, a.w, a.r);
+    d_m.col(2) << -x / d2, -y / d2;
     detail::write_d_uv_d_point(params_, d_m, d_uv_d_point);
   }
   if (detail::wants(d_uv_d_params)) detail::write_d_uv_d_intrinsics(mx, my, d_uv_d_params);

@@ -32,7 +32,8 @@ namespace fishproj {
 /// pinhole. The same as basalt-headers' `ExtendedUnifiedCamera`.
 ///
 /// Validity: both functions return false when the parameters are out of range
-/// (\f$f_x, f_y \le 0\f$, \f$\alpha \notin [0, 1]\f$, \f$\beta \le 0\f$, or not finite), when
+/// (\f$f_x, f_y \le 0\f$, \f$\alpha \notin [0, 1]\f$, \f$\beta \notin [0.01, 10^6]\f$, or not
+/// finite), when
 /// an input coordinate is NaN or infinite, when its magnitude is beyond what T squares with
 /// full precision (the origin among them; detail::point_norm2_in_range(),
 /// detail::image_norm2_in_range()), or outside \f$\Omega\f$ / \f$\Theta\f$, less an ulp at
@@ -56,10 +57,19 @@ class ExtendedUnifiedCamera {
 
   const Params& params() const { return params_; }
   Params& params() { return params_; }
-  /// True when fx, fy > 0, alpha in [0, 1], beta > 0 and all parameters are finite.
+  /// The smallest beta taken: 0.01 (lenses have beta of order 1; beta -> 0 flattens the
+  /// ellipsoid into the pinhole's plane). The point Jacobian grows as 1 / sqrt(beta) at the edge
+  /// of Omega (n = eps d); below about 3e-3 it overflows in float for the smallest points there
+  /// (a subnormal beta made a double one infinite).
+  static T min_beta() { return T(0.01); }
+  /// The largest beta taken: 1e6. Above it the derivative of n with respect to rho overflows in
+  /// float for the smallest points (beta = 1.6e29 made a valid point's Jacobian NaN).
+  static T max_beta() { return T(1e6); }
+  /// True when fx, fy > 0, alpha in [0, 1], beta in [min_beta(), max_beta()] and all parameters
+  /// are finite.
   bool params_valid() const {
     return detail::intrinsics_valid(params_) && params_[4] >= T(0) && params_[4] <= T(1) &&
-           params_[5] > T(0);
+           params_[5] >= min_beta() && params_[5] <= max_beta();
   }
 
   /// Projects a 3D point to pixels; optional 2x3 and 2x6 Jacobians.
@@ -181,8 +191,10 @@ bool ExtendedUnifiedCamera<T>::unproject(const Eigen::MatrixBase<D1>& uv,
   }
 
   // s2 > eps rather than >= 0 (r2 <= 1 / (beta (2 alpha - 1))): on the rim itself d ray / d uv
-  // is infinite. ray(2) is NaN where mz^2 overflows (alpha near 0.5, huge r2).
-  return params_valid() && detail::image_norm2_in_range(r2) &&
+  // is infinite. beta r2 in range as r2 itself: |mz| grows to alpha^2 beta r2, whose square
+  // overflowed for a large beta (ray = 0, flagged valid); ray(2) is NaN where mz itself
+  // overflows.
+  return params_valid() && detail::image_norm2_in_range(r2) && detail::image_norm2_in_range(br2) &&
          (alpha <= T(0.5) || s2 > detail::epsilon<T>()) && detail::is_finite(ray(2));
 }
 

@@ -35,9 +35,10 @@ namespace fishproj {
 /// \f$a^2 < \sqrt{\epsilon}\f$ (sin(a) / a would give NaN derivatives at the centre).
 ///
 /// Validity: both functions return false when the parameters are out of range
-/// (\f$f_x, f_y \le 0\f$, \f$w \notin (0, \pi)\f$, or not finite), for NaN or infinite inputs,
-/// points whose magnitude T cannot square with full precision (the origin among them), points
-/// within \f$\epsilon \lVert \mathbf{p} \rVert\f$ of the negative axis, and inputs outside
+/// (\f$f_x, f_y \le 0\f$, \f$w \notin [10^{-6}, \pi)\f$, or not finite), for NaN or infinite
+/// inputs, points whose scaled point \f$\mathbf{p}_s = (2 t x, 2 t y, z)\f$ T cannot square with
+/// full precision (the origin among them), points with \f$\mathbf{p}_s\f$ within
+/// \f$\epsilon \lVert \mathbf{p}_s \rVert\f$ of the negative axis, and inputs outside
 /// \f$\Omega\f$ / \f$\Theta\f$. When true, the outputs and Jacobians are finite. When false
 /// the outputs (and requested Jacobians) are still written with the closed-form expressions
 /// evaluated at the input; they may be non-finite and must not be used.
@@ -57,9 +58,15 @@ class FieldOfView {
 
   const Params& params() const { return params_; }
   Params& params() { return params_; }
-  /// True when fx, fy > 0, 0 < w < pi and all parameters are finite.
+  /// The smallest w taken: 1e-6, where the model is a pinhole to 1e-12 (r_d = r_u (1 +
+  /// w^2 (1/12 - r_u^2 / 3)) + O(w^4)); lenses have w near 1. Below it the pixels of points behind
+  /// the camera (|m| up to pi / w) and their Jacobians (up to fx pi / w^2 with respect to w)
+  /// overflow in float, and the scaled point (2 t x, 2 t y, z) of an ordinary point underflows
+  /// (w = 9.5e-31 made a valid float pixel infinite).
+  static T min_w() { return T(1e-6); }
+  /// True when fx, fy > 0, min_w() <= w < pi and all parameters are finite.
   bool params_valid() const {
-    return detail::intrinsics_valid(params_) && params_[4] > T(0) &&
+    return detail::intrinsics_valid(params_) && params_[4] >= min_w() &&
            params_[4] < T(double(EIGEN_PI));
   }
 
@@ -96,13 +103,11 @@ bool FieldOfView<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::MatrixBa
   const T mx = gw * xs, my = gw * ys;
   detail::write_pixel(params_, mx, my, uv);
 
+  const T rho2s = xs * xs + ys * ys, ps2 = rho2s + z * z;
   if (detail::wants(d_uv_d_point) || detail::wants(d_uv_d_params)) {
-    // d(g (xs, ys)) / d(xs, ys) = g I + w' q q^T (detail::off_axis), dg/dz = -1 / |ps|^2.
-    const T wq0 = a.w * a.q0, wq1 = a.w * a.q1;
-    Eigen::Matrix<T, 2, 2> a_s;
-    a_s << a.g + wq0 * a.q0, wq0 * a.q1,  //
-        wq1 * a.q0, a.g + wq1 * a.q1;
-    const T ps2 = xs * xs + ys * ys + z * z;
+    // d(g (xs, ys)) / d(xs, ys) as the equidistant model's (detail::radial_jacobian), with
+    // dg/dz = -1 / |ps|^2.
+    const Eigen::Matrix<T, 2, 2> a_s = detail::radial_jacobian(a, a.g, a.w, a.r);
     if (detail::wants(d_uv_d_point)) {
       Eigen::Matrix<T, 2, 3> d_m;
       d_m.template leftCols<2>() = a_s * (t2 * w_inv);
@@ -121,10 +126,11 @@ bool FieldOfView<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::MatrixBa
     }
   }
 
-  // a < pi, without the points within eps |p| of the negative axis (as the equidistant).
+  // The equidistant model's validity for the scaled point, which is what is squared: a < pi,
+  // without the points within eps |ps| of the negative axis.
   const T eps = detail::epsilon<T>();
-  const T rho2 = x * x + y * y, d2 = rho2 + z * z;
-  return params_valid() && detail::point_norm2_in_range(d2) && (z > T(0) || rho2 > eps * eps * d2);
+  return params_valid() && detail::point_norm2_in_range(ps2) &&
+         (z > T(0) || rho2s > eps * eps * ps2);
 }
 
 template <class T>

@@ -120,14 +120,15 @@ bool KannalaBrandt4<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::Matri
 
   if (detail::wants(d_uv_d_point)) {
     // d(big_g (x, y))/d(x, y) = big_g I + big_w q q^T, from dtheta2/d(x, y) = 2 (g s)^2 z q /
-    // (s d2) and dtheta2/dz = -2 theta2 / d2 (theta2 = theta^2, q = (x, y) / s).
+    // (s d2) and dtheta2/dz = -2 theta2 / d2 (theta2 = theta^2, q = (x, y) / s); its radial
+    // slope is dtheta_d / dtheta * dtheta / drho = (p + 2 theta2 dp) r.
     const T dp = poly_dt(theta2);
+    const T slope = p + T(2) * theta2 * dp;  // dtheta_d / dtheta
     const T big_w = a.w * p + T(2) * a.gs2 * z * dp / d2;
-    const T dg_dz = -(p + T(2) * theta2 * dp) / d2;
-    const T wq0 = big_w * a.q0, wq1 = big_w * a.q1;
+    const T dg_dz = -slope / d2;
     Eigen::Matrix<T, 2, 3> d_m;
-    d_m << big_g + wq0 * a.q0, wq0 * a.q1, x * dg_dz,  //
-        wq1 * a.q0, big_g + wq1 * a.q1, y * dg_dz;
+    d_m.template leftCols<2>() = detail::radial_jacobian(a, big_g, big_w, T(slope * a.r));
+    d_m.col(2) << x * dg_dz, y * dg_dz;
     detail::write_d_uv_d_point(params_, d_m, d_uv_d_point);
   }
   if (detail::wants(d_uv_d_params)) {

@@ -33,10 +33,10 @@ namespace fishproj {
 ///     \Theta = \{\xi \le 1 \;\lor\; r^2 \le 1 / (\xi^2 - 1)\}, \f]
 /// a unit ray by construction; less an ulp at the rim, where the Jacobian is infinite.
 ///
-/// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$, \f$\xi < 0\f$, or any
-/// parameter not finite), NaN or infinite inputs, inputs whose magnitude T cannot square with
-/// full precision, and inputs outside \f$\Omega\f$ / \f$\Theta\f$ (and \f$z + \xi d \le \epsilon
-/// d\f$). When true, the outputs and Jacobians are finite. When false the outputs (and
+/// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$, \f$\xi \notin [0, 1000]\f$,
+/// or any parameter not finite), NaN or infinite inputs, inputs whose magnitude T cannot square
+/// with full precision, and inputs outside \f$\Omega\f$ / \f$\Theta\f$ (and \f$z + \xi d \le
+/// \epsilon d\f$). When true, the outputs and Jacobians are finite. When false the outputs (and
 /// requested Jacobians) are still written; they may be non-finite and must not be used.
 ///
 /// \tparam T float, double, ceres::Jet, or any scalar with the usual operators.
@@ -54,8 +54,14 @@ class Omnidirectional {
 
   const Params& params() const { return params_; }
   Params& params() { return params_; }
-  /// True when fx, fy > 0, xi >= 0 and all parameters are finite.
-  bool params_valid() const { return detail::intrinsics_valid(params_) && params_[4] >= T(0); }
+  /// The largest xi taken: 1000 (mirrors and fisheye lenses have xi of order 1). It keeps xi |p|
+  /// finite for every point in range, in float too (xi = 1.6e31 made z + xi |p| infinite and a
+  /// valid point's Jacobian NaN).
+  static T max_xi() { return T(1000); }
+  /// True when fx, fy > 0, 0 <= xi <= max_xi() and all parameters are finite.
+  bool params_valid() const {
+    return detail::intrinsics_valid(params_) && params_[4] >= T(0) && params_[4] <= max_xi();
+  }
 
   /// Projects a 3D point to pixels; optional 2x3 and 2x9 Jacobians.
   template <class D1, class D2, class J1 = std::nullptr_t, class J2 = std::nullptr_t>
@@ -152,7 +158,9 @@ bool Omnidirectional<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::Matri
   const T f = (xi + q) / den;
   ray(0) = f * p[0];
   ray(1) = f * p[1];
-  ray(2) = f - xi;
+  // f - xi = (1 - xi^2 r2) / (q + xi r2): without the cancellation of f - xi, which for a large
+  // xi (f ~ xi) left z with an error of eps xi (a float ray 1e-5 off unit length at xi = 240).
+  ray(2) = (T(1) - xi * xi * r2) / (q + xi * r2);
 
   if (detail::wants(d_ray_d_uv) || detail::wants(d_ray_d_params)) {
     const T df_dr2 = ((T(1) - xi * xi) / (T(2) * q) - f) / den;

@@ -145,14 +145,25 @@ inline std::optional<std::pair<int, std::string>> find_bad_param(const AnyCamera
   if (model == UnifiedCamera<double>::kName || model == ExtendedUnifiedCamera<double>::kName) {
     if (!(p[4] >= 0 && p[4] <= 1)) return bad(4, format_double(p[4]) + " is out of range [0, 1]");
   }
-  if (model == ExtendedUnifiedCamera<double>::kName && !(p[5] > 0)) {
-    return bad(5, format_double(p[5]) + " is not positive");
+  if (model == ExtendedUnifiedCamera<double>::kName) {
+    const double lo = ExtendedUnifiedCamera<double>::min_beta();
+    const double hi = ExtendedUnifiedCamera<double>::max_beta();
+    if (!(p[5] >= lo && p[5] <= hi)) {
+      return bad(5, format_double(p[5]) + " is out of range [" + format_double(lo) + ", " +
+                        format_double(hi) + "]");
+    }
   }
-  if (model == FieldOfView<double>::kName && !(p[4] > 0 && p[4] < EIGEN_PI)) {
-    return bad(4, format_double(p[4]) + " is out of range (0, pi)");
+  if (model == FieldOfView<double>::kName &&
+      !(p[4] >= FieldOfView<double>::min_w() && p[4] < EIGEN_PI)) {
+    return bad(4, format_double(p[4]) + " is out of range [" +
+                      format_double(FieldOfView<double>::min_w()) + ", pi)");
   }
   if (model == Omnidirectional<double>::kName && !(p[4] >= 0)) {
     return bad(4, format_double(p[4]) + " is negative");
+  }
+  if (model == Omnidirectional<double>::kName && !(p[4] <= Omnidirectional<double>::max_xi())) {
+    return bad(
+        4, format_double(p[4]) + " is above " + format_double(Omnidirectional<double>::max_xi()));
   }
   if (!camera.params_valid()) return bad(0, "and the other parameters are invalid together");
   return std::nullopt;

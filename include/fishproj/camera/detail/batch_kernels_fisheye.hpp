@@ -17,15 +17,16 @@
 
 namespace fishproj::detail::simd {
 
-/// The polar start of the equidistant and KB4 projections, common.hpp's off_axis() with both
-/// of its branches and a select: g = theta / rho for theta = atan2(rho, z), w and q for the
-/// Jacobian d(g x, g y)/d(x, y) = g I + w q q^T, theta^2 and (g s)^2, from the on-axis series
-/// where (rho / z)^2 < sqrt(eps); rho2 = x^2 + y^2 and d2 = rho2 + z^2. Returns the validity
-/// of the point as the models' project (magnitude in range, not within eps |p| of the negative
-/// axis).
+/// The polar start of the equidistant, KB4 and FOV projections, common.hpp's off_axis() with
+/// both of its branches and a select: g = theta / rho for theta = atan2(rho, z), w, q and
+/// r = dtheta / drho for the Jacobian (radial_jacobian()), theta^2 and (g s)^2, from the on-axis
+/// series where (rho / z)^2 < sqrt(eps) (`series`); rho2 = x^2 + y^2 and d2 = rho2 + z^2.
+/// Returns the validity of the point as the models' project (magnitude in range, not within
+/// eps |p| of the negative axis).
 template <class T>
 struct OffAxisPack {
-  Pack<T> rho2, d2, g, theta2, w, q0, q1, gs2;
+  Pack<T> rho2, d2, g, theta2, w, q0, q1, gs2, r;
+  Mask<T> series;
 };
 
 template <class T, bool kJac>
@@ -36,7 +37,8 @@ inline Mask<T> off_axis(const Pack<T> (&point)[3], OffAxisPack<T>& a) {
   a.rho2 = xx + yy;
   const P z2 = z * z;
   a.d2 = a.rho2 + z2;
-  const Mask<T> series = (z > P(T(0))) & (a.rho2 < P(series_threshold_sq<T>()) * z2);
+  a.series = (z > P(T(0))) & (a.rho2 < P(series_threshold_sq<T>()) * z2);
+  const Mask<T>& series = a.series;
   const P t = a.rho2 / z2;
   const P z_inv = T(1) / z;
   const P g_series = z_inv * (T(1) + t * (P(T(-1) / T(3)) + t / T(5)));
@@ -46,7 +48,8 @@ inline Mask<T> off_axis(const Pack<T> (&point)[3], OffAxisPack<T>& a) {
   a.g = select(series, g_series, g_closed);
   a.theta2 = select(series, g_series * g_series * a.rho2, theta * theta);
   if constexpr (kJac) {
-    a.w = select(series, z_inv * (P(T(-2) / T(3)) + t * T(4) / T(5)), z / a.d2 - g_closed);
+    a.r = z / a.d2;
+    a.w = select(series, z_inv * (P(T(-2) / T(3)) + t * T(4) / T(5)), a.r - g_closed);
     a.q0 = select(series, x * z_inv, x / rho);
     a.q1 = select(series, y * z_inv, y / rho);
     const P gz = g_series * z;
@@ -54,6 +57,19 @@ inline Mask<T> off_axis(const Pack<T> (&point)[3], OffAxisPack<T>& a) {
   }
   const T eps = epsilon<T>();
   return point_norm2_in_range(a.d2) & ((z > P(T(0))) | (a.rho2 > P(eps * eps) * a.d2));
+}
+
+/// common.hpp's radial_jacobian(): d(G x, G y)/d(x, y) = [j00 j01; j01 j11] from off_axis()'s
+/// q, G, W and the radial slope R, both forms and a select.
+template <class T>
+inline void radial_jacobian(const OffAxisPack<T>& a, const Pack<T>& big_g, const Pack<T>& big_w,
+                            const Pack<T>& big_r, Pack<T>& j00, Pack<T>& j01, Pack<T>& j11) {
+  using P = Pack<T>;
+  const P wq0 = big_w * a.q0, wq1 = big_w * a.q1;
+  const P q00 = a.q0 * a.q0, q01 = a.q0 * a.q1, q11 = a.q1 * a.q1;
+  j00 = select(a.series, big_g + wq0 * a.q0, big_g * q11 + big_r * q00);
+  j01 = select(a.series, wq0 * a.q1, (big_r - big_g) * q01);
+  j11 = select(a.series, big_g + wq1 * a.q1, big_g * q00 + big_r * q11);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -73,9 +89,9 @@ struct Kernel<Equidistant<T>> {
     const P mx = a.g * x, my = a.g * y;
     k.pixel(mx, my, uv);
     if constexpr (kJac) {
-      const P wq0 = a.w * a.q0, wq1 = a.w * a.q1;
-      k.d_uv_d_point(a.g + wq0 * a.q0, wq0 * a.q1, -x / a.d2, wq1 * a.q0, a.g + wq1 * a.q1,
-                     -y / a.d2, j);
+      P j00, j01, j11;
+      radial_jacobian(a, a.g, a.w, a.r, j00, j01, j11);
+      k.d_uv_d_point(j00, j01, -x / a.d2, j01, j11, -y / a.d2, j);
     }
     return ok;
   }
@@ -152,11 +168,12 @@ struct Kernel<KannalaBrandt4<T>> {
     k.pixel(mx, my, uv);
     if constexpr (kJac) {
       const P dp = poly_dt(theta2);
+      const P slope = p + T(2) * theta2 * dp;
       const P big_w = a.w * p + T(2) * a.gs2 * z * dp / a.d2;
-      const P dg_dz = -(p + T(2) * theta2 * dp) / a.d2;
-      const P wq0 = big_w * a.q0, wq1 = big_w * a.q1;
-      k.d_uv_d_point(big_g + wq0 * a.q0, wq0 * a.q1, x * dg_dz, wq1 * a.q0, big_g + wq1 * a.q1,
-                     y * dg_dz, j);
+      const P dg_dz = -slope / a.d2;
+      P j00, j01, j11;
+      radial_jacobian(a, big_g, big_w, slope * a.r, j00, j01, j11);
+      k.d_uv_d_point(j00, j01, x * dg_dz, j01, j11, y * dg_dz, j);
     }
     return ok;
   }
@@ -215,13 +232,12 @@ struct Kernel<KannalaBrandt4<T>> {
 // ---------------------------------------------------------------------------------------------
 
 /// FieldOfView: the equidistant projection of (2 t x, 2 t y, z), t = tan(w / 2), scaled by 1 / w
-/// (off_axis() on the scaled point, as the scalar model); its validity is that of the point
-/// itself.
+/// (off_axis() on the scaled point, and its validity, as the scalar model).
 template <class T>
 struct Kernel<FieldOfView<T>> {
   using P = Pack<T>;
   Intrinsics<T> k;
-  T w, t2, w_inv, t2_w_inv, w_cubed, minus_w_sq, eps2, pi_sq;
+  T w, t2, w_inv, t2_w_inv, w_cubed, minus_w_sq, pi_sq;
 
   explicit Kernel(const FieldOfView<T>& model)
       : k(model),
@@ -231,7 +247,6 @@ struct Kernel<FieldOfView<T>> {
         t2_w_inv(t2 * w_inv),
         w_cubed(w * w * w),
         minus_w_sq(-w * w),
-        eps2(epsilon<T>() * epsilon<T>()),
         pi_sq(T(double(EIGEN_PI)) * T(double(EIGEN_PI))) {}
 
   template <bool kJac>
@@ -240,19 +255,18 @@ struct Kernel<FieldOfView<T>> {
     const P scaled[3] = {P(t2) * x, P(t2) * y, z};
     const P &xs = scaled[0], &ys = scaled[1];
     OffAxisPack<T> a;
-    off_axis<T, kJac>(scaled, a);
+    const Mask<T> ok = off_axis<T, kJac>(scaled, a);
     const P gw = a.g * P(w_inv);
     const P mx = gw * xs, my = gw * ys;
     k.pixel(mx, my, uv);
     if constexpr (kJac) {
-      const P wq0 = a.w * a.q0, wq1 = a.w * a.q1;
-      const P ps2 = xs * xs + ys * ys + z * z;
+      P j00, j01, j11;
+      radial_jacobian(a, a.g, a.w, a.r, j00, j01, j11);
       const P s(t2_w_inv);
-      k.d_uv_d_point((a.g + wq0 * a.q0) * s, (wq0 * a.q1) * s, -xs * P(w_inv) / ps2,
-                     (wq1 * a.q0) * s, (a.g + wq1 * a.q1) * s, -ys * P(w_inv) / ps2, j);
+      const P j01s = j01 * s;
+      k.d_uv_d_point(j00 * s, j01s, -xs * P(w_inv) / a.d2, j01s, j11 * s, -ys * P(w_inv) / a.d2, j);
     }
-    const P rho2 = x * x + y * y, d2 = rho2 + z * z;
-    return point_norm2_in_range(d2) & ((z > P(T(0))) | (rho2 > P(eps2) * d2));
+    return ok;
   }
 
   template <bool kJac>

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 
 #include "fishproj/camera/common.hpp"
 #include "fishproj/camera/detail/batch_kernels.hpp"
@@ -29,7 +30,7 @@ template <class T>
 struct RadTanPack {
   using P = Pack<T>;
   T k1, k2, p1, p2, k3, two_k2, two_p1, two_p2, six_p1, six_p2, three_k1, five_k2;
-  T eps, eps_sq, residual_tol;
+  T eps, eps_sq, residual_tol, max_r8;
   /// RadTan::monotone_to()'s turning points of the slope below r2 (constants of the model):
   /// up to two, each with whether the slope is positive there.
   int turning_points = 0;
@@ -51,7 +52,8 @@ struct RadTanPack {
         five_k2(T(5) * k2),
         eps(epsilon<T>()),
         eps_sq(eps * eps),
-        residual_tol(T(64) * eps) {
+        residual_tol(T(64) * eps),
+        max_r8(T(std::numeric_limits<T>::max()) / max_focal_length<T>()) {
     using std::sqrt;
     const T qa = T(21) * k3, qb = T(10) * k2, qc = T(3) * k1;
     const auto add = [&](const T& s) {
@@ -103,7 +105,8 @@ struct RadTanPack {
   }
   /// RadTan::valid_at(p, d_point(p)).
   Mask<T> valid_at(const P& x, const P& y, const P& j00, const P& off, const P& j11) const {
-    return monotone_to(x * x + y * y) & (j00 * j11 - off * off > P(eps));
+    const P r2 = x * x + y * y;
+    return (r2 * r2 * (r2 * r2) <= P(max_r8)) & monotone_to(r2) & (j00 * j11 - off * off > P(eps));
   }
 
   /// The start of both unprojections: m of the pixel and undistort(m); valid where m is in
@@ -274,7 +277,7 @@ struct Kernel<Omnidirectional<T>> {
   Intrinsics<T> k;
   RadTanPack<T> dist;
   Omnidirectional<T> model;
-  T xi, minus_w, one_minus_xi_sq;
+  T xi, xi_sq, minus_w, one_minus_xi_sq;
   bool xi_le_one;
   T eps = epsilon<T>();
 
@@ -283,6 +286,7 @@ struct Kernel<Omnidirectional<T>> {
         dist(m.distortion()),
         model(m),
         xi(m.params()[4]),
+        xi_sq(xi * xi),
         minus_w(-m.projection_bound()),
         one_minus_xi_sq(T(1) - xi * xi),
         xi_le_one(xi <= T(1)) {}
@@ -322,7 +326,7 @@ struct Kernel<Omnidirectional<T>> {
     const P f = (P(xi) + q) / den;
     ray[0] = f * px;
     ray[1] = f * py;
-    ray[2] = f - P(xi);
+    ray[2] = (T(1) - P(xi_sq) * r2) / (q + P(xi) * r2);
     if constexpr (kJac) {
       const P df_dr2 = (P(one_minus_xi_sq) / (T(2) * q) - f) / den;
       const P g0 = T(2) * px * df_dr2, g1 = T(2) * py * df_dr2;

@@ -87,8 +87,8 @@ struct Kernel<ExtendedUnifiedCamera<T>> {
       k.d_ray_d_uv(d_ray_d_m[0], d_ray_d_m[1], d_ray_d_m[2], d_ray_d_m[3], d_ray_d_m[4],
                    d_ray_d_m[5], j);
     }
-    return image_norm2_in_range(r2) & (Mask<T>::all(alpha_le_half) | (s2 > P(eps))) &
-           isfinite(ray[2]);
+    return image_norm2_in_range(r2) & image_norm2_in_range(br2) &
+           (Mask<T>::all(alpha_le_half) | (s2 > P(eps))) & isfinite(ray[2]);
   }
 };
 

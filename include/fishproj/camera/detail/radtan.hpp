@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <Eigen/LU>  // determinant()
 #include <cmath>
+#include <limits>
 
 #include "fishproj/camera/common.hpp"
 
@@ -76,11 +77,21 @@ struct RadTan {
     return true;
   }
 
+  /// True when r2 = |p|^2 is small enough for the powers of r the Jacobians take (up to r^7, in
+  /// the k3 column of d_coeffs(), times a focal length) to be finite:
+  /// r^8 <= max / max_focal_length() (products alone, one power of r to spare). For float
+  /// r <= 1.9e3, a ray 89.97 degrees off the axis; for double r <= 5e36. (A float pixel at
+  /// r = 4e5, within image_norm2_in_range(), had an infinite d ray / d k3.)
+  static bool in_range(const T& r2) {
+    return r2 * r2 * (r2 * r2) <= T(std::numeric_limits<T>::max()) / max_focal_length<T>();
+  }
+
   /// True when the distortion is one-to-one about p: the radial map increases up to |p| and
   /// the determinant of d_point(p) is above eps (the tangential terms, small for real lenses,
-  /// are checked locally).
+  /// are checked locally); and |p| is in_range().
   bool valid_at(const Eigen::Matrix<T, 2, 1>& p, const Eigen::Matrix<T, 2, 2>& j) const {
-    return monotone_to(p.squaredNorm()) && j.determinant() > epsilon<T>();
+    const T r2 = p.squaredNorm();
+    return in_range(r2) && monotone_to(r2) && j.determinant() > epsilon<T>();
   }
 
   /// Solves distort(p) = d for p by Newton's method from p = d, until the step is below one
