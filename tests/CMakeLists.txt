@@ -57,8 +57,16 @@ set(_consumer_common
   -DCONSUMER_BINARY_ROOT=${CMAKE_CURRENT_BINARY_DIR}/consumer
   -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
   -DCMAKE_GENERATOR=${CMAKE_GENERATOR})
+# The find_package consumer also links every camera header alone (consumer/links/), in the
+# plain build only: the sanitizer pass would compile the same program again with clang, and it
+# checks what the headers include, not the compiler.
+if(FISHPROJ_SANITIZE)
+  set(_consumer_links OFF)
+else()
+  set(_consumer_links ON)
+endif()
 add_test(NAME consumer.find_package
-  COMMAND ${CMAKE_COMMAND} ${_consumer_common} -DMODE=find_package
+  COMMAND ${CMAKE_COMMAND} ${_consumer_common} -DMODE=find_package -DLINKS=${_consumer_links}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 add_test(NAME consumer.add_subdirectory
   COMMAND ${CMAKE_COMMAND} ${_consumer_common} -DMODE=add_subdirectory

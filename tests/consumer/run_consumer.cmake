@@ -24,8 +24,17 @@ if(MODE STREQUAL "find_package")
 else()
   list(APPEND consumer_args -DFISHPROJ_SOURCE_DIR=${FISHPROJ_SOURCE_DIR})
 endif()
+# LINKS (find_package only): the consumer also builds and runs consumer_links, a translation
+# unit per camera header alone (links/links.cmake).
+if(LINKS)
+  list(APPEND consumer_args -DCONSUMER_LINKS=ON)
+endif()
 run_step(${CMAKE_COMMAND} -S ${CMAKE_CURRENT_LIST_DIR}/${MODE} -B ${root}/app-build
          -G ${CMAKE_GENERATOR} ${consumer_args})
-run_step(${CMAKE_COMMAND} --build ${root}/app-build)
+cmake_host_system_information(RESULT cores QUERY NUMBER_OF_LOGICAL_CORES)
+run_step(${CMAKE_COMMAND} --build ${root}/app-build --parallel ${cores})
 run_step(${root}/app-build/consumer_app)
+if(LINKS)
+  run_step(${root}/app-build/consumer_links)
+endif()
 message(STATUS "consumer (${MODE}) built and ran")

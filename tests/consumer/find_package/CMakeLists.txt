@@ -3,3 +3,8 @@ project(fishproj_find_package_consumer LANGUAGES CXX)
 find_package(fishproj CONFIG REQUIRED)
 add_executable(consumer_app ../consumer_app.cpp)
 target_link_libraries(consumer_app PRIVATE fishproj::fishproj)
+# CONSUMER_LINKS: also build consumer_links (../links/links.cmake), every camera header alone.
+option(CONSUMER_LINKS "Build the link check of every camera header alone" OFF)
+if(CONSUMER_LINKS)
+  include(../links/links.cmake)
+endif()
