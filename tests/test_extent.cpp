@@ -2,6 +2,7 @@
 // fishproj/pose/hybrid.hpp) against closed-form angles.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fishproj/pose/extent.hpp>
 #include <fishproj/pose/hybrid.hpp>
@@ -111,6 +112,92 @@ TEST(Mbba, BadInputThrows) {
   // Far outside the double sphere's image circle (alpha > 0.5): no ray.
   EXPECT_THROW(mbba(lens, Box{-5000, -5000, 100, 100}), std::invalid_argument);
   EXPECT_GT(mbba(lens, Box{100, 100, 1700, 1000}), 100 * kDeg);
+}
+
+/// A 195 deg circular fisheye: the TUM-VI lens's DS shape (xi = -0.172, alpha = 0.593) at
+/// f = 267 px on a 1920 x 1200 sensor, whose image circle (97.5 deg off the axis, 538 px) lies
+/// inside the sensor. Its unprojection ends at r^2 = 1 / (2 alpha - 1) (619 px, 126 deg off
+/// the axis); the sensor's corners (1131 px) lie beyond.
+DoubleSphere<double> circular_fisheye() {
+  DoubleSphere<double>::Params k;
+  k << 267, 267, 959.5, 599.5, -0.172, 0.593;
+  return DoubleSphere<double>(k);
+}
+
+/// Where the segment from `from` (inside) to `to` (outside) crosses the rim of a DS camera's
+/// domain of unprojection (fx = fy), and the ray there, from the unprojection of DESIGN.md at
+/// its rim (1 - (2 alpha - 1) r^2 = 0): independent of the camera's own unproject().
+Eigen::Vector3d ds_rim_ray(const DoubleSphere<double>& cam, const Eigen::Vector2d& from,
+                           const Eigen::Vector2d& to) {
+  const auto& k = cam.params();
+  const double f = k[0], xi = k[4], alpha = k[5], r2 = 1 / (2 * alpha - 1);
+  const Eigen::Vector2d a = (from - k.segment<2>(2)) / f, d = (to - from) / f;
+  // |a + t d|^2 = r2, the root in (0, 1).
+  const double qa = d.squaredNorm(), qb = 2 * a.dot(d), qc = a.squaredNorm() - r2;
+  const double t = (-qb + std::sqrt(qb * qb - 4 * qa * qc)) / (2 * qa);
+  const Eigen::Vector2d m = a + t * d;
+  const double mz = (1 - alpha * alpha * r2) / (1 - alpha);
+  const double s = (mz * xi + std::sqrt(mz * mz + (1 - xi * xi) * r2)) / (mz * mz + r2);
+  return Eigen::Vector3d(s * m.x(), s * m.y(), s * mz - xi).normalized();
+}
+
+// A box at the top-left rim of a circular fisheye (a person lying close to the camera): its
+// top-left corner lies beyond the lens's domain of unprojection, its centre and side midpoints
+// inside. MBBA takes that corner where the box's half diagonal leaves the domain; the widest
+// pair, 119 degrees, runs from there to the opposite corner.
+TEST(Mbba, CornerBeyondTheDomainOfACircularFisheye) {
+  const DoubleSphere<double> cam = circular_fisheye();
+  const Box box{380, 150, 500, 500};
+  Eigen::Vector3d ray;
+  const auto corners = box.corners(), sides = box.side_midpoints();
+  ASSERT_FALSE(cam.unproject(corners[0], ray));
+  Eigen::Matrix<double, 3, 8> rays;
+  rays.col(0) = ds_rim_ray(cam, box.center(), corners[0]);
+  for (int k = 1; k < 4; ++k) {
+    ASSERT_TRUE(cam.unproject(corners[std::size_t(k)], ray));
+    rays.col(k) = ray;
+  }
+  for (int k = 0; k < 4; ++k) {
+    ASSERT_TRUE(cam.unproject(sides[std::size_t(k)], ray));
+    rays.col(4 + k) = ray;
+  }
+  // The reference: every pair by acos (far from 0 and pi here); the widest pair must involve
+  // the corner beyond the domain, or this test would not see how it is taken.
+  double expected = 0;
+  int widest = -1;
+  for (int i = 0; i < 8; ++i) {
+    for (int j = i + 1; j < 8; ++j) {
+      const double a = std::acos(std::clamp(rays.col(i).dot(rays.col(j)), -1.0, 1.0));
+      if (a > expected) {
+        expected = a;
+        widest = i;
+      }
+    }
+  }
+  ASSERT_EQ(widest, 0);
+  // Tolerance: the bisection ends within 3e-7 px of the rim, where the ray moves as the square
+  // root of the distance to it (d ray / d uv is infinite there): about 3e-5 rad.
+  EXPECT_NEAR(mbba(cam, box), expected, 1e-4);
+  EXPECT_NEAR(expected, 118.8 * kDeg, 0.1 * kDeg);
+
+  // No jump where the corner crosses the rim: the box moved right by 0.01 px at a time, from
+  // its corner beyond the domain to inside it. Near the rim the corner's ray moves by up to
+  // 2e-3 rad per 0.01 px (the square root); leaving the corner out, or a wrong replacement,
+  // would jump by degrees.
+  Box moving = box;
+  while (!cam.unproject(moving.corners()[0], ray)) moving.x += 0.25;
+  moving.x -= 0.3;
+  double previous = mbba(cam, moving);
+  for (int i = 0; i < 60; ++i) {
+    moving.x += 0.01;
+    const double now = mbba(cam, moving);
+    EXPECT_LT(std::abs(now - previous), 5e-3) << "at x = " << moving.x;
+    previous = now;
+  }
+
+  // The points the crop needs must unproject: a box whose left side midpoint lies beyond the
+  // domain (785 px from the centre) has no MBBA.
+  EXPECT_THROW(mbba(cam, Box{200, 150, 500, 500}), std::invalid_argument);
 }
 
 TEST(Hybrid, SwitchesAtTheThreshold) {

@@ -183,6 +183,31 @@ TEST_F(PipelineTest, HybridRuleFollowsTheBoxAngle) {
   EXPECT_LT((e_near.pose.joints - near).cwiseAbs().maxCoeff(), 1e-6);
 }
 
+// A person at the rim of a circular fisheye: the TUM-VI lens's DS shape at f = 267 px, whose
+// 195 degree image circle (538 px) lies inside the 1920 x 1200 sensor and whose unprojection
+// ends 619 px from the centre. The box of a person 1.5 m away, 90 degrees off the axis, has
+// an outer corner beyond that (only the crop's points, the centre and the side midpoints,
+// inside): the pipeline still gives the true pose for every projection.
+TEST_F(PipelineTest, PersonAtTheRimOfACircularFisheye) {
+  DoubleSphere<double>::Params k;
+  k << 267, 267, 959.5, 599.5, -0.172, 0.593;
+  const DoubleSphere<double> circular(k);
+  const examples::Pose truth = person(1500, 90);
+  const Box box = box_of(circular, truth);
+  Eigen::Vector3d ray;
+  int outside = 0;
+  for (const Eigen::Vector2d& corner : box.corners()) outside += !circular.unproject(corner, ray);
+  ASSERT_GE(outside, 1);
+  for (Projection p : kProjections) {
+    OracleNetwork net{circular, size, box, p, truth};
+    PersonOptions options;
+    options.projection = p;
+    const PersonEstimate e = estimate_person(net, circular, image.view(), box, options);
+    ASSERT_TRUE(e.pose.ok()) << short_name(p);
+    EXPECT_LT((e.pose.joints - truth).cwiseAbs().maxCoeff(), 1e-6) << short_name(p);
+  }
+}
+
 TEST_F(PipelineTest, RefusesBadBoxesAndMalformedOutput) {
   const examples::Pose truth = person(2500, 30);
   const Box box = box_of(truth);

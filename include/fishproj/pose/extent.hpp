@@ -45,8 +45,20 @@ typename D::Scalar mpja(const Eigen::MatrixBase<D>& joints) {
 /// the crop's zoom is set by them, and because on a fisheye they can be the wider pair: when a
 /// box spans more than 180° of arc, its opposite corners wrap around and end up closer to each
 /// other than the midpoints of its long sides.
+///
+/// The crop (make_crop_camera()) uses only the centre and the side midpoints; the corners stay
+/// because they are what the paper's MBBA and its thresholds (110°, 135°) measure: the box's
+/// opening angle, which its diagonal sets (without them a square box's MBBA would shrink by up
+/// to a factor sqrt(2) in angle). But a corner need not be where the lens sees anything: the box
+/// of a person at the rim of a circular fisheye reaches past the image circle, and its corner
+/// may lie beyond the input model's domain of unprojection (that of the TUM-VI DS calibration,
+/// alpha > 0.5, ends 125° off the axis, its 195° image circle at 97.5°). Such a corner is replaced
+/// by the farthest point of the half diagonal from the box centre towards it that the camera
+/// unprojects (by bisection, to 1e-9 of the diagonal): the part of the box the lens sees in that
+/// direction. A box whose corners all unproject gets the MBBA of its eight points.
+///
 /// \throws std::invalid_argument when the box is not finite or not of positive size, or the
-/// camera cannot unproject one of the eight points.
+/// camera cannot unproject its centre or one of its side midpoints (the points the crop needs).
 template <class Camera>
 typename Camera::Scalar mbba(const Camera& input, const Box& box);
 
@@ -94,6 +106,33 @@ typename D::Scalar max_pairwise_angle(const Eigen::MatrixBase<D>& directions) {
   return best;
 }
 
+namespace detail {
+
+/// The farthest point of the segment from `inside` (which `camera` unprojects) towards
+/// `outside` (which it does not) that the camera unprojects, by bisection to 2^-30 of the
+/// segment (1e-9 of it): its ray.
+template <class Camera>
+Eigen::Matrix<typename Camera::Scalar, 3, 1> last_ray_towards(const Camera& camera,
+                                                              const Eigen::Vector2d& inside,
+                                                              const Eigen::Vector2d& outside) {
+  using T = typename Camera::Scalar;
+  Eigen::Matrix<T, 3, 1> ray, probe;
+  camera.unproject(inside.cast<T>(), ray);
+  double lo = 0, hi = 1;
+  for (int i = 0; i < 30; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    if (camera.unproject(Eigen::Vector2d(inside + mid * (outside - inside)).cast<T>(), probe)) {
+      lo = mid;
+      ray = probe;
+    } else {
+      hi = mid;
+    }
+  }
+  return ray;
+}
+
+}  // namespace detail
+
 template <class Camera>
 typename Camera::Scalar mbba(const Camera& input, const Box& box) {
   using T = typename Camera::Scalar;
@@ -103,13 +142,24 @@ typename Camera::Scalar mbba(const Camera& input, const Box& box) {
   }
   const std::array<Eigen::Vector2d, 4> corners = box.corners(), sides = box.side_midpoints();
   Eigen::Matrix<T, 3, 8> rays;
-  for (int k = 0; k < 8; ++k) {
-    const Eigen::Vector2d& uv = k < 4 ? corners[std::size_t(k)] : sides[std::size_t(k - 4)];
-    Eigen::Matrix<T, 3, 1> ray;
-    if (!input.unproject(uv.cast<T>(), ray)) {
-      throw std::invalid_argument("fishproj::mbba: the camera cannot unproject a box point");
+  Eigen::Matrix<T, 3, 1> ray;
+  if (!input.unproject(box.center().cast<T>(), ray)) {
+    throw std::invalid_argument("fishproj::mbba: the camera cannot unproject the box centre");
+  }
+  for (int k = 0; k < 4; ++k) {
+    if (!input.unproject(sides[std::size_t(k)].cast<T>(), ray)) {
+      throw std::invalid_argument(
+          "fishproj::mbba: the camera cannot unproject a side midpoint of the box");
     }
-    rays.col(k) = ray;
+    rays.col(4 + k) = ray;
+  }
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector2d& corner = corners[std::size_t(k)];
+    if (input.unproject(corner.cast<T>(), ray)) {
+      rays.col(k) = ray;
+    } else {
+      rays.col(k) = detail::last_ray_towards(input, box.center(), corner);
+    }
   }
   return max_pairwise_angle(rays);
 }
