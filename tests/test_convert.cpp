@@ -2,15 +2,18 @@
 // rounding level; a typical 190 deg Kannala-Brandt lens goes to DS and back under 0.1 px RMS;
 // the fit's cost function uses the models' closed-form Jacobians correctly; bad input throws;
 // a polynomial source followed beyond its lens warns, `best` picks the model that fits a T265
-// lens, and a DS lens goes to EUCM, UCM and FOV within the errors the fits report.
+// lens, a DS lens goes to EUCM, UCM and FOV within the errors the fits report, and the
+// parameter ranges of calibration and conversion (one table) are each model's own validity.
 #include <ceres/autodiff_cost_function.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <fishproj/calib/convert.hpp>
 #include <fishproj/fishproj.hpp>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "lenses.hpp"
 
@@ -376,4 +379,76 @@ TEST(Convert, DoubleSphereLensIntoTheUnifiedModelsAndFovWithinTheReportedError) 
   // EUCM holds DS to a fraction of a pixel (both are unified models with an ellipsoid or a
   // second sphere).
   EXPECT_LT(convert_camera(ds, 512, 512, "eucm", o).rms_px, 0.1);
+}
+
+namespace {
+
+/// Values of every sign over 1e-9 to 1e9 by decades, 0, and each bound in `ranges` with its
+/// neighbours 1e-3 (relative) either side.
+std::vector<double> sweep(const std::vector<std::array<double, 3>>& ranges) {
+  std::vector<double> v = {0};
+  for (int e = -9; e <= 9; ++e) {
+    v.push_back(std::pow(10.0, e));
+    v.push_back(-std::pow(10.0, e));
+  }
+  for (const auto& [index, lower, upper] : ranges) {
+    for (const double b : {lower, upper}) {
+      for (const double s : {1.0, 1 - 1e-3, 1 + 1e-3}) v.push_back(b == 0 ? s - 1 : b * s);
+    }
+  }
+  return v;
+}
+
+/// The ranges of calibration and conversion, one table, are each model's own validity: along
+/// each parameter beyond the intrinsics (the others at the model's calibration start), a value
+/// is in the range exactly when params_valid() takes it (a parameter without a range: for
+/// every value). An open end (FOV's w < pi) is 1e-6 inside, which the sweep does not probe.
+template <template <class> class M>
+void expect_ranges_are_validity() {
+  using Model = M<double>;
+  using Traits = fishproj::CalibrationModelTraits<M>;
+  const auto ranges = Traits::bounds();
+  const auto converted = fishproj::detail::convert::parameter_ranges<Model>();
+  ASSERT_EQ(converted.size(), ranges.size()) << Model::kName;
+  for (std::size_t r = 0; r < ranges.size(); ++r) EXPECT_EQ(converted[r], ranges[r]);
+  const typename Model::Params start = Traits::start(300, 320, 240);
+  ASSERT_TRUE(Model(start).params_valid()) << Model::kName;
+  for (int i = 4; i < Model::kNumParams; ++i) {
+    double lower = -std::numeric_limits<double>::infinity(), upper = -lower;
+    for (const auto& [index, lo, hi] : ranges) {
+      if (int(index) == i) {
+        lower = lo;
+        upper = hi;
+      }
+    }
+    for (const double v : sweep(ranges)) {
+      typename Model::Params k = start;
+      k[i] = v;
+      EXPECT_EQ(Model(k).params_valid(), v >= lower && v <= upper)
+          << Model::kName << " parameter " << Traits::names()[std::size_t(i)] << " = " << v;
+    }
+  }
+  for (const auto& [index, lo, hi] : ranges) {
+    EXPECT_TRUE(index >= 4 && index < Model::kNumParams && lo < hi) << Model::kName;
+  }
+}
+
+}  // namespace
+
+TEST(Convert, ParameterRangesAreTheModelsValidity) {
+  expect_ranges_are_validity<fishproj::Pinhole>();
+  expect_ranges_are_validity<fishproj::Equidistant>();
+  expect_ranges_are_validity<fishproj::KannalaBrandt4>();
+  expect_ranges_are_validity<fishproj::DoubleSphere>();
+  expect_ranges_are_validity<fishproj::UnifiedCamera>();
+  expect_ranges_are_validity<fishproj::ExtendedUnifiedCamera>();
+  expect_ranges_are_validity<fishproj::FieldOfView>();
+  expect_ranges_are_validity<fishproj::PinholeRadTan>();
+  expect_ranges_are_validity<fishproj::Omnidirectional>();
+  // The models calibrate() does not take have no parameters beyond the intrinsics.
+  EXPECT_TRUE(
+      fishproj::detail::convert::parameter_ranges<fishproj::CentralCylindrical<double>>().empty());
+  EXPECT_TRUE(
+      fishproj::detail::convert::parameter_ranges<fishproj::EquidistantCylindrical<double>>()
+          .empty());
 }

@@ -20,6 +20,7 @@
 #include <variant>
 #include <vector>
 
+#include "fishproj/calib/detail/initialization.hpp"
 #include "fishproj/camera/any_camera.hpp"
 
 namespace fishproj {
@@ -234,20 +235,18 @@ std::vector<typename Model::Params> unit_starts() {
 }
 
 /// The parameter ranges of the fit beyond fx, fy > 0: {index, lower, upper} (an infinite bound
-/// is not set). Inside them, every model's params_valid() holds.
+/// is not set). Those of calibration, CalibrationModelTraits<M>::bounds(), the model's own
+/// params_valid() ranges; none for the models calibrate() does not take (CC, EC, whose only
+/// parameters are the intrinsics).
+template <template <class> class M>
+auto calibration_bounds(const M<double>*) -> decltype(CalibrationModelTraits<M>::bounds()) {
+  return CalibrationModelTraits<M>::bounds();
+}
+inline std::vector<std::array<double, 3>> calibration_bounds(const void*) { return {}; }
+
 template <class Model>
 std::vector<std::array<double, 3>> parameter_ranges() {
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  if constexpr (std::is_same_v<Model, DoubleSphere<double>>) return {{4, -1, 1}, {5, 0, 1}};
-  if constexpr (std::is_same_v<Model, UnifiedCamera<double>>) return {{4, 0, 1}};
-  if constexpr (std::is_same_v<Model, ExtendedUnifiedCamera<double>>) {
-    return {{4, 0, 1}, {5, 1e-6, inf}};
-  }
-  if constexpr (std::is_same_v<Model, FieldOfView<double>>) {
-    return {{4, 1e-6, double(EIGEN_PI) - 1e-6}};
-  }
-  if constexpr (std::is_same_v<Model, Omnidirectional<double>>) return {{4, 0, inf}};
-  return {};
+  return calibration_bounds(static_cast<const Model*>(nullptr));
 }
 
 template <class Source>

@@ -36,7 +36,10 @@ namespace fishproj {
 /// models calibrate() supports; the primary template is left undefined.
 ///  - names(): the parameters' names in storage order;
 ///  - start(f, cx, cy): the starting camera of the focal-length search;
-///  - bounds(): {index, lower, upper} of parameters with a bounded range;
+///  - bounds(): {index, lower, upper} of the parameters beyond fx, fy, cx, cy that have a
+///    bounded range: the model's params_valid() range (its own bounds, such as
+///    KannalaBrandt4::max_coefficient()), an open end moved 1e-6 inside. The one table of
+///    these ranges: model conversion (convert.hpp) takes it too;
 ///  - kProfileIndex, profile(), move_to(k, value), preference(k): a parameter along which the
 ///    cost can have several minima, the values calibrate() starts from, how to move a camera
 ///    there while keeping its focal length at the image centre, and which of two equally good
@@ -77,7 +80,10 @@ struct CalibrationModelTraits<KannalaBrandt4> : detail::calib::NoProfile {
   static Eigen::Matrix<double, 8, 1> start(double f, double cx, double cy) {
     return (Eigen::Matrix<double, 8, 1>() << f, f, cx, cy, 0, 0, 0, 0).finished();
   }
-  static std::vector<std::array<double, 3>> bounds() { return {}; }
+  static std::vector<std::array<double, 3>> bounds() {
+    const double k = KannalaBrandt4<double>::max_coefficient();
+    return {{4, -k, k}, {5, -k, k}, {6, -k, k}, {7, -k, k}};
+  }
 };
 
 template <>
@@ -137,8 +143,11 @@ struct CalibrationModelTraits<ExtendedUnifiedCamera> : detail::calib::NoProfile 
   static Eigen::Matrix<double, 6, 1> start(double f, double cx, double cy) {
     return (Eigen::Matrix<double, 6, 1>() << f, f, cx, cy, 0.5, 1.0).finished();
   }
-  /// beta > 0 (an upper bound of 1e6 only keeps the solver finite).
-  static std::vector<std::array<double, 3>> bounds() { return {{4, 0, 1}, {5, 1e-6, 1e6}}; }
+  static std::vector<std::array<double, 3>> bounds() {
+    return {
+        {4, 0, 1},
+        {5, ExtendedUnifiedCamera<double>::min_beta(), ExtendedUnifiedCamera<double>::max_beta()}};
+  }
 };
 
 template <>
@@ -149,7 +158,10 @@ struct CalibrationModelTraits<FieldOfView> : detail::calib::NoProfile {
     const double w = 1.0, fw = f * w / (2 * std::tan(w / 2));
     return (Eigen::Matrix<double, 5, 1>() << fw, fw, cx, cy, w).finished();
   }
-  static std::vector<std::array<double, 3>> bounds() { return {{4, 1e-6, M_PI - 1e-6}}; }
+  /// w < pi, open: up to pi - 1e-6.
+  static std::vector<std::array<double, 3>> bounds() {
+    return {{4, FieldOfView<double>::min_w(), M_PI - 1e-6}};
+  }
 };
 
 template <>
@@ -173,8 +185,9 @@ struct CalibrationModelTraits<Omnidirectional> : detail::calib::NoProfile {
   static Eigen::Matrix<double, 9, 1> start(double f, double cx, double cy) {
     return (Eigen::Matrix<double, 9, 1>() << 2 * f, 2 * f, cx, cy, 1, 0, 0, 0, 0).finished();
   }
-  /// xi >= 0 (an upper bound of 1e3 only keeps the solver finite).
-  static std::vector<std::array<double, 3>> bounds() { return {{4, 0, 1e3}}; }
+  static std::vector<std::array<double, 3>> bounds() {
+    return {{4, 0, Omnidirectional<double>::max_xi()}};
+  }
 };
 
 namespace detail::calib {
