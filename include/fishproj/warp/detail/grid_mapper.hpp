@@ -100,12 +100,13 @@ class GridCore {
   GridCore(const GridCore&) = default;
   GridCore& operator=(const GridCore&) = default;
 
-  /// The exact mapping of n crop points through the pair's models: map_exact() (T or float
-  /// coordinates; jacobian and scratch may be null).
+  /// The exact mapping of n crop points through the pair's models: map_exact() (jacobian and
+  /// scratch may be null), and in float coordinates without Jacobians, the rows of exact
+  /// spans (no Jacobian at compile time there: see map_exact()).
   virtual void map_points(int n, const T* u, const T* v, T* x, T* y, std::uint8_t* valid,
                           T* jacobian, MapExactScratch<T>* scratch) const = 0;
   virtual void map_points(int n, const T* u, const T* v, float* x, float* y, std::uint8_t* valid,
-                          T* jacobian, MapExactScratch<T>* scratch) const = 0;
+                          MapExactScratch<T>* scratch) const = 0;
 
   /// Maps the crop by rows of rays (a pinhole crop `pinhole` = [fx fy cx cy] of the DS input
   /// `ds` = [fx fy cx cy xi alpha] with its projection bound), with no grid.
@@ -201,8 +202,8 @@ class GridMapper final : public GridCore<typename Out::Scalar> {
     map_exact(out_, this->R_cam_crop_, in_, n, u, v, x, y, valid, jacobian, scratch);
   }
   void map_points(int n, const T* u, const T* v, float* x, float* y, std::uint8_t* valid,
-                  T* jacobian, MapExactScratch<T>* scratch) const override {
-    map_exact(out_, this->R_cam_crop_, in_, n, u, v, x, y, valid, jacobian, scratch);
+                  MapExactScratch<T>* scratch) const override {
+    map_exact(out_, this->R_cam_crop_, in_, n, u, v, x, y, valid, nullptr, scratch);
   }
 
   Out out_;
@@ -580,8 +581,7 @@ void GridCore<TScalar>::exact_span(int u0, int u1, T v, T du, float* x, float* y
   sc.v.assign(n, v);
   sc.ok.resize(n);
   for (std::size_t k = 0; k < n; ++k) sc.u[k] = T(u0 + int(k)) + du;
-  map_points(int(n), sc.u.data(), sc.v.data(), x + u0, y + u0, sc.ok.data(),
-             static_cast<T*>(nullptr), &sc.map);
+  map_points(int(n), sc.u.data(), sc.v.data(), x + u0, y + u0, sc.ok.data(), &sc.map);
   if (valid != nullptr) std::copy(sc.ok.begin(), sc.ok.end(), valid + u0);
 }
 

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <cstddef>
 #include <cstdint>
 #include <type_traits>
 #include <variant>
@@ -38,10 +39,18 @@ struct MapExactScratch {
 /// dy/dv) (only where valid). `scratch` (may be null) holds the buffers between calls.
 ///
 /// The one place where warps call the models, through the batch (SIMD) projections.
-template <class Out, class In, class T, class C>
+///
+/// `jacobian` is a T* (which may be null) or nullptr_t: a call without Jacobians at compile time
+/// has no Jacobian code in its per-point loop. The exact rows of MapMode::kExact are such calls
+/// (GridCore::exact_span()); with a run-time null pointer there, the loop kept its Jacobian
+/// branch and pointer updates, and the whole warp took 5-7 % longer.
+template <class Out, class In, class T, class C, class J = std::nullptr_t>
 void map_exact(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop, const In& in, int n,
-               const T* u, const T* v, C* x, C* y, std::uint8_t* valid, T* jacobian = nullptr,
+               const T* u, const T* v, C* x, C* y, std::uint8_t* valid, J jacobian = nullptr,
                MapExactScratch<T>* scratch = nullptr) {
+  static_assert(std::is_same_v<J, std::nullptr_t> || std::is_same_v<J, T*>,
+                "jacobian is a T* or nullptr");
+  constexpr bool kJacobian = std::is_same_v<J, T*>;
   // In chunks, so that the batch buffers stay small (large heap blocks would be mapped and
   // unmapped by the allocator on every call).
   constexpr int kChunk = 256;
@@ -66,7 +75,7 @@ void map_exact(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop, const I
     auto ok_out = s.ok_out.head(k);
     auto ok_in = s.ok_in.head(k);
     for (int i = 0; i < k; ++i) uv.col(i) << u[start + i], v[start + i];
-    if (jacobian == nullptr) {
+    if (!wants(jacobian)) {
       unproject_points(out, uv, rays, ok_out);
       rays_cam.noalias() = R_cam_crop.lazyProduct(rays);  // coefficient-wise: no GEMM
       project_points(in, rays_cam, uv_in, ok_in);
@@ -77,11 +86,13 @@ void map_exact(const Out& out, const Eigen::Matrix<T, 3, 3>& R_cam_crop, const I
     }
     for (int i = 0; i < k; ++i) {
       bool ok = ok_out[i] && ok_in[i] && all_finite(uv_in.col(i));
-      if (jacobian != nullptr) {
-        const Eigen::Matrix<T, 2, 2> J = s.d_uv_d_point.template middleCols<3>(3 * i) * R_cam_crop *
-                                         s.d_ray_d_uv.template middleCols<2>(2 * i);
-        ok = ok && all_finite(J);
-        Eigen::Map<Eigen::Matrix<T, 2, 2, Eigen::RowMajor>>(jacobian + 4 * (start + i)) = J;
+      if constexpr (kJacobian) {
+        if (jacobian != nullptr) {
+          const Eigen::Matrix<T, 2, 2> d = s.d_uv_d_point.template middleCols<3>(3 * i) *
+                                           R_cam_crop * s.d_ray_d_uv.template middleCols<2>(2 * i);
+          ok = ok && all_finite(d);
+          Eigen::Map<Eigen::Matrix<T, 2, 2, Eigen::RowMajor>>(jacobian + 4 * (start + i)) = d;
+        }
       }
       x[start + i] = ok ? C(uv_in(0, i)) : C(kInvalidCoordinate);
       y[start + i] = ok ? C(uv_in(1, i)) : C(kInvalidCoordinate);
