@@ -3,7 +3,8 @@ estimation on fisheye images). Conventions: camera frame x right, y down, z forw
 centres at integer coordinates; unit rays; p_crop = R_crop_cam @ p_cam."""
 
 from enum import Enum
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import (Any, Callable, Dict, List, Mapping, Optional, Protocol, Sequence, Tuple,
+                    Union)
 
 import numpy as np
 import numpy.typing as npt
@@ -27,12 +28,15 @@ class Camera:
     def params(self) -> npt.NDArray[np.float64]: ...
     @property
     def num_params(self) -> int: ...
-    def project(self, points: ArrayLike, jacobians: bool = False, threads: int = 1
+    def project(self, points: ArrayLike, jacobians: bool = False, threads: int = 1, *,
+                out: Optional[Sequence[Optional[npt.NDArray[Any]]]] = None
                 ) -> Tuple[Any, ...]:
-        """(N, 3) points -> (uv (N, 2), valid (N,)[, d_uv_d_point (N, 2, 3)])."""
-    def unproject(self, uv: ArrayLike, jacobians: bool = False, threads: int = 1
+        """(N, 3) points -> (uv (N, 2), valid (N,)[, d_uv_d_point (N, 2, 3)]). out: the arrays
+        to write into, (uv, valid[, d_uv_d_point]), each an array or None (a new one)."""
+    def unproject(self, uv: ArrayLike, jacobians: bool = False, threads: int = 1, *,
+                  out: Optional[Sequence[Optional[npt.NDArray[Any]]]] = None
                   ) -> Tuple[Any, ...]:
-        """(N, 2) pixels -> (rays (N, 3), valid (N,)[, d_ray_d_uv (N, 3, 2)])."""
+        """(N, 2) pixels -> (rays (N, 3), valid (N,)[, d_ray_d_uv (N, 3, 2)]); out as project's."""
 
 
 class Pinhole(Camera):
@@ -96,8 +100,12 @@ class CropCamera:
     def input(self) -> Camera: ...
     @property
     def image_size(self) -> Tuple[int, int]: ...
-    def to_input(self, uv: ArrayLike) -> Tuple[npt.NDArray[np.float64], BoolArray]: ...
-    def from_input(self, uv: ArrayLike) -> Tuple[npt.NDArray[np.float64], BoolArray]: ...
+    def to_input(self, uv: ArrayLike, *,
+                 out: Optional[Sequence[Optional[npt.NDArray[Any]]]] = None
+                 ) -> Tuple[npt.NDArray[np.float64], BoolArray]: ...
+    def from_input(self, uv: ArrayLike, *,
+                   out: Optional[Sequence[Optional[npt.NDArray[Any]]]] = None
+                   ) -> Tuple[npt.NDArray[np.float64], BoolArray]: ...
 
 
 def make_crop_camera(input: Camera, image_size: Tuple[int, int], box: BoxLike,
@@ -222,11 +230,24 @@ def convert(camera: Camera, width: int, height: int, to_model: str, *,
 
 
 NetworkOutput = Union[Tuple[Any, ...], Mapping[str, Any]]
+CropOptions = Mapping[str, float]  # any of "width", "height" (ints) and "margin"
 
 
-def estimate_person(network: Callable[[npt.NDArray[np.uint8]], NetworkOutput], camera: Camera,
-                    image: npt.NDArray[np.uint8], box: BoxLike, *,
+class CropNetwork(Protocol):
+    """What estimate_person calls: crop (H, W, 3) uint8 RGB in, (uv_crop, offsets_mm[,
+    confidence[, presence]]) or a dict with those keys out. It may also have `crop_options`,
+    a CropOptions mapping or a method returning one (as a C++ network's crop_options()): the
+    crop it needs, e.g. BlazePose's {"width": 256, "height": 256, "margin": 0.25}."""
+
+    def __call__(self, crop: npt.NDArray[np.uint8]) -> NetworkOutput: ...
+
+
+def estimate_person(network: Union[CropNetwork, Callable[[npt.NDArray[np.uint8]], NetworkOutput]],
+                    camera: Camera, image: npt.NDArray[np.uint8], box: BoxLike, *,
                     projection: Optional[ProjectionLike] = None, threshold_deg: float = 110.0,
-                    width: int = 256, height: int = 256, margin: float = 0.0,
-                    anti_alias: str = "supersample") -> Dict[str, Any]: ...
+                    width: Optional[int] = None, height: Optional[int] = None,
+                    margin: Optional[float] = None, anti_alias: str = "pyramid"
+                    ) -> Dict[str, Any]:
+    """The per-person pipeline with the C++ pipeline's defaults. width, height and margin:
+    given here, else the network's crop_options, else 256, 256 and 0.0."""
 def _cpp_project_seconds(camera: Camera, points: ArrayLike, repeats: int = 5) -> float: ...

@@ -3,6 +3,7 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -640,6 +641,58 @@ TEST(BatchApi, SizeMismatchThrowsAndEmptyBatchIsFine) {
   Eigen::Matrix2Xf uv0(2, 0);
   fishproj::ValidMask valid0(0);
   EXPECT_EQ(fishproj::project_points(cam, none, uv0, valid0), 0);
+}
+
+TEST(BatchApi, JacobiansIntoAMapOfTheCallersMemory) {
+  // The Python module hands its numpy arrays to the kernels as Maps: the Jacobians land in
+  // place, equal to the scalar model's; a Map of another size is an error, never overrun.
+  using Model = fishproj::DoubleSphere<double>;
+  const Model cam = fishproj::examples::lens("mv_2p4mp_195").camera<double>();
+  const fishproj::Points3<double> points = test_points(cam);
+  const Index n = points.cols();
+  std::vector<double> memory(std::size_t(6 * n + 7), -7.0);  // room for long_map below
+  Eigen::Map<fishproj::Points2<double>> d_uv_d_point(memory.data(), 2, 3 * n);
+  fishproj::Points2<double> uv(2, n);
+  fishproj::ValidMask valid(n);
+  fishproj::project_points(cam, points, uv, valid, &d_uv_d_point);
+  const auto untouched_tail = [&] {
+    return std::all_of(memory.begin() + 6 * n, memory.end(), [](double v) { return v == -7.0; });
+  };
+  EXPECT_TRUE(untouched_tail());
+  Eigen::Map<fishproj::Points3<double>> d_ray_d_uv(memory.data(), 3, 2 * n);
+  fishproj::Points3<double> rays(3, n);
+  fishproj::ValidMask valid_rays(n);
+  const fishproj::Points2<double> pixels = uv;
+  Index compared = 0;
+  for (Index i = 0; i < n; ++i) {
+    Eigen::Vector2d expected;
+    Eigen::Matrix<double, 2, 3> j;
+    if (!valid[i] || !cam.project(points.col(i), expected, &j) || !j.allFinite()) continue;
+    EXPECT_LE(scaled_ulps(d_uv_d_point.middleCols<3>(3 * i), j, j.cwiseAbs().maxCoeff()),
+              kJacobianUlps<Model>)
+        << points.col(i).transpose();
+    ++compared;
+  }
+  EXPECT_GT(compared, n / 3);
+  fishproj::unproject_points(cam, pixels, rays, valid_rays, &d_ray_d_uv);
+  compared = 0;
+  for (Index i = 0; i < n; ++i) {
+    Eigen::Vector3d expected;
+    Eigen::Matrix<double, 3, 2> j;
+    if (!valid[i] || !valid_rays[i] || !pixels.col(i).allFinite()) continue;
+    if (!cam.unproject(pixels.col(i), expected, &j) || !j.allFinite()) continue;
+    EXPECT_LE(scaled_ulps(d_ray_d_uv.middleCols<2>(2 * i), j, j.cwiseAbs().maxCoeff()),
+              kJacobianUlps<Model>)
+        << pixels.col(i).transpose();
+    ++compared;
+  }
+  EXPECT_GT(compared, n / 3);
+  EXPECT_TRUE(untouched_tail());
+  Eigen::Map<fishproj::Points2<double>> short_map(memory.data(), 2, 3 * n - 3);
+  EXPECT_THROW(fishproj::project_points(cam, points, uv, valid, &short_map), std::invalid_argument);
+  Eigen::Map<fishproj::Points3<double>> long_map(memory.data(), 3, 2 * n + 2);
+  EXPECT_THROW(fishproj::unproject_points(cam, pixels, rays, valid_rays, &long_map),
+               std::invalid_argument);
 }
 
 TEST(BatchApi, ModelsWithoutKernelRunTheScalarModel) {

@@ -5,11 +5,21 @@ inside the module on an Eigen matrix), cv2.fisheye.projectPoints and numpy, in o
     PYTHONPATH=build/python /usr/bin/python3 benchmarks/python/bench_project.py [--points N]
 
 Every figure is the fastest of --repeats calls (single thread), in ns per point; the points are
-spread over the lens's 195-degree field of view. The numpy peer computes the double sphere
-projection on whole arrays, the way MeTRAbs's cameralib computes its projections; the OpenCV peer
-is cv2.fisheye.projectPoints (Kannala-Brandt; OpenCV has no double sphere model) with k = 0.
+spread over the lens's 195-degree field of view. Each call runs one of three ways:
+  - results dropped: each call's arrays are freed before the next, whose memory the allocator
+    then hands back already mapped (a loop that uses each result and lets it go);
+  - results kept: every call's arrays are kept (in a list, as a user who collects results does),
+    so each call writes fresh memory and pays its page faults; before each such series the C
+    allocator gives its free memory back to the system (malloc_trim), so that no call of it
+    reuses memory an earlier row freed;
+  - out=: the call writes into arrays made once, before the series.
+The numpy peer computes the double sphere projection on whole arrays, the way MeTRAbs's
+cameralib computes its projections, in the points' dtype; the OpenCV peer is
+cv2.fisheye.projectPoints (Kannala-Brandt; OpenCV has no double sphere model) with k = 0.
 """
 import argparse
+import ctypes
+import gc
 import platform
 import time
 
@@ -21,12 +31,27 @@ import fishproj
 LENS = [593.55, 593.51, 959.5, 599.5, -0.172, 0.593]
 
 
-def best(f, repeats):
-    times = []
+def give_back_free_memory():
+    gc.collect()
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):  # not glibc: the kept series may start on reused memory
+        pass
+
+
+def best(f, repeats, keep=False):
+    """Seconds of the fastest of `repeats` calls of f; with keep, every result is kept."""
+    if keep:
+        give_back_free_memory()
+    kept, times = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        f()
+        r = f()
         times.append(time.perf_counter() - t0)
+        if keep:
+            kept.append(r)
+        del r
+    del kept
     return min(times)
 
 
@@ -69,33 +94,62 @@ def main():
     p32 = p64.astype(np.float32)
     cam = fishproj.DoubleSphere(LENS)
     ns = 1e9 / args.points
-    rows = []
+    R = args.repeats
+    table = {}  # row -> {dtype: ns per point}
+
+    def put(row, dtype, seconds):
+        table.setdefault(row, {})[dtype] = seconds * ns
+
     for name, pts in [("float32", p32), ("float64", p64)]:
-        py = best(lambda: cam.project(pts), args.repeats) * ns
-        cpp = fishproj._cpp_project_seconds(cam, pts, args.repeats) * ns
-        rows.append((f"`Camera.project` from Python, {name}", py, py / cpp))
-        rows.append((f"C++ `project_points` (same module), {name}", cpp, 1.0))
-        if name == "float64":
-            pyj = best(lambda: cam.project(pts, jacobians=True), args.repeats) * ns
-            rows.append(("`Camera.project(jacobians=True)`, float64", pyj, None))
-    uv_np, _ = numpy_ds(p64, LENS)
-    uv_fp, _ = cam.project(p64)
-    assert np.abs(uv_np - uv_fp).max() < 1e-6, "numpy DS disagrees with fishproj"
-    t_np = best(lambda: numpy_ds(p64, LENS), args.repeats) * ns
+        uv_np, _ = numpy_ds(pts, LENS)
+        uv_fp, _ = cam.project(pts)
+        # float64: the same formula to rounding; float32: numpy's float32 operations round
+        # differently from the kernels' (within about 1e-7 relative of 2000 px).
+        tol = 1e-6 if name == "float64" else 2e-3
+        assert np.abs(uv_np - uv_fp).max() < tol, "numpy DS disagrees with fishproj"
+        rays = cam.unproject(uv_fp)[0]
+        out = (np.empty_like(uv_fp), np.empty(len(pts), bool))
+        out_rays = (np.empty_like(rays), np.empty(len(pts), bool))
+        put("`Camera.project`, results dropped", name, best(lambda: cam.project(pts), R))
+        put("`Camera.project`, results kept", name, best(lambda: cam.project(pts), R, keep=True))
+        put("`Camera.project(out=...)`", name, best(lambda: cam.project(pts, out=out), R))
+        put("C++ `project_points` (same module)", name,
+            fishproj._cpp_project_seconds(cam, pts, R))
+        put("`Camera.unproject`, results kept", name,
+            best(lambda: cam.unproject(uv_fp), R, keep=True))
+        put("`Camera.unproject(out=...)`", name,
+            best(lambda: cam.unproject(uv_fp, out=out_rays), R))
+        put("`Camera.project(jacobians=True)`, results dropped", name,
+            best(lambda: cam.project(pts, jacobians=True), R))
+        put("`Camera.project(jacobians=True)`, results kept", name,
+            best(lambda: cam.project(pts, jacobians=True), R, keep=True))
+        put("numpy double sphere (whole arrays), results dropped", name,
+            best(lambda: numpy_ds(pts, LENS), R))
+        put("numpy double sphere (whole arrays), results kept", name,
+            best(lambda: numpy_ds(pts, LENS), R, keep=True))
+        del out, out_rays
     K = np.array([[LENS[0], 0, LENS[2]], [0, LENS[1], LENS[3]], [0, 0, 1]])
     D = np.zeros(4)
     front = p64[p64[:, 2] > 0].reshape(-1, 1, 3)  # OpenCV's fisheye needs z > 0
-    t_cv = best(lambda: cv2.fisheye.projectPoints(front, np.zeros(3), np.zeros(3), K, D),
-                args.repeats) * 1e9 / len(front)
-    rows.append(("numpy double sphere (whole arrays), float64", t_np, None))
-    rows.append(("`cv2.fisheye.projectPoints` (k = 0), float64", t_cv, None))
-    print(f"{args.points} points, fastest of {args.repeats}; {cpu_name()}; numpy "
-          f"{np.__version__}, OpenCV {cv2.__version__}, fishproj {fishproj.__version__}")
-    print("\n| call | ns/point | Python / C++ |\n|---|---:|---:|")
-    for name, t, ratio in rows:
-        print(f"| {name} | {t:.2f} | {'' if ratio is None else f'{ratio:.2f}x'} |")
-    print(f"\nfishproj float64 from Python is {t_np / rows[2][1]:.1f}x faster than numpy, "
-          f"{t_cv / rows[2][1]:.1f}x faster than cv2.fisheye.projectPoints")
+    t_cv = best(lambda: cv2.fisheye.projectPoints(front, np.zeros(3), np.zeros(3), K, D), R)
+    table["`cv2.fisheye.projectPoints` (k = 0), results dropped"] = {
+        "float64": t_cv * 1e9 / len(front)}
+    print(f"{args.points} points, fastest of {R}; {cpu_name()}; numpy {np.__version__}, OpenCV "
+          f"{cv2.__version__}, fishproj {fishproj.__version__}")
+    print("\n| call, ns per point | float32 | float64 |\n|---|---:|---:|")
+    for row, t in table.items():
+        cells = [f"{t[k]:.2f}" if k in t else "" for k in ("float32", "float64")]
+        print(f"| {row} | {cells[0]} | {cells[1]} |")
+    kept = "`Camera.project`, results kept"
+    peer = "numpy double sphere (whole arrays), results kept"
+    cpp = "C++ `project_points` (same module)"
+    for k in ("float32", "float64"):
+        print(f"\n{k}: results kept, fishproj is {table[peer][k] / table[kept][k]:.1f}x faster "
+              f"than numpy; results dropped, Python / C++ = "
+              f"{table['`Camera.project`, results dropped'][k] / table[cpp][k]:.2f}")
+    dropped = table["`Camera.project`, results dropped"]["float64"]
+    print(f"float64, results dropped: {t_cv * 1e9 / len(front) / dropped:.1f}x faster than "
+          f"cv2.fisheye.projectPoints")
 
 
 if __name__ == "__main__":

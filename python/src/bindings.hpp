@@ -20,6 +20,10 @@
 #include "fishproj/camera/batch.hpp"
 #include "fishproj/warp/crop_camera.hpp"
 
+namespace fishproj {
+enum class AntiAlias;  // fishproj/warp/fused_warp.hpp
+}  // namespace fishproj
+
 namespace fishproj::python {
 
 namespace py = pybind11;
@@ -75,9 +79,43 @@ Rows<T> rows(const py::array& a, int k, const char* what);
 template <class T>
 Rows<T> rows_any(const py::handle& obj, int k, const char* what);
 
-/// A new C-contiguous array of shape `shape`.
+/// What a batch call (project, unproject, point transfer) and its arrays are called in errors.
+struct BatchNames {
+  const char* function;  ///< "project"
+  const char* input;     ///< "points"
+  const char* values;    ///< "uv"
+  const char* jacobian;  ///< "d_uv_d_point"
+};
+
+/// The arrays a batch call of N points writes: `values` (N, K) of T, `valid` (N,) bool and,
+/// where asked for, `jacobian` (N, K, KJ) of T with each point's K x KJ block column-major
+/// (strides (K KJ, 1, K) elements, the batch functions' layout); `jacobian` is None otherwise.
 template <class T>
-py::array_t<T> new_array(std::initializer_list<py::ssize_t> shape);
+struct BatchOutputs {
+  py::array values, valid;
+  py::object jacobian = py::none();
+  T* values_data = nullptr;
+  Eigen::Index values_stride = 0;  ///< elements from one point's values to the next
+  bool* valid_data = nullptr;
+  T* jacobian_data = nullptr;
+  /// (values, valid) or (values, valid, jacobian).
+  py::tuple result() const;
+};
+
+/// The output arrays of a batch call on the `n` points of `input`: the caller's where `out`
+/// gives them (None, or a sequence of one array or None per output, as numpy's ufuncs take),
+/// fresh ones for the rest. The caller's arrays are written in place: each must be a numpy
+/// array of the dtype and shape the call returns, writeable, laid out as the call writes
+/// (values: rows of adjacent coordinates, C-contiguous or rows of a wider array; valid:
+/// contiguous; jacobian: the layout the call returns), and share no memory with `input` or
+/// with another output. Fresh arrays are allocated as cameras.cpp's Block says (the values and
+/// the mask of one call in one block of memory, freed when both are gone; the Jacobian in its own).
+/// \throws py::type_error for an entry that is not an array or has another dtype,
+/// py::value_error for the wrong number of entries, another shape or layout, a read-only array
+/// or shared memory.
+template <class T>
+BatchOutputs<T> batch_outputs(const BatchNames& names, Eigen::Index n, int k, int kj,
+                              bool jacobians, const py::handle& out, const py::array& input);
 
 /// (N, K) numpy array of the columns of a K x N matrix (copied).
 template <class M>
@@ -129,6 +167,11 @@ Projection projection_arg(const py::handle& obj);
 
 /// A box given as fishproj.Box or as a sequence (x, y, width, height).
 Box box_arg(const py::handle& obj);
+
+/// The anti-aliasing of a warp by its name ('none', 'supersample', 'pyramid'), and back.
+/// \throws py::value_error for another name.
+AntiAlias anti_alias_arg(const std::string& name);
+const char* anti_alias_name(AntiAlias a);
 
 void init_cameras(py::module_& m);
 void init_crops(py::module_& m);

@@ -3,11 +3,17 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <new>
 #include <stdexcept>
+#include <string>
 #include <typeinfo>
+#include <utility>
+#include <vector>
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
@@ -107,6 +113,233 @@ Eigen::Matrix3d matrix3(const py::handle& obj, const char* what) {
   return m;
 }
 
+// ----------------------------------------------------------------------------- output memory
+
+namespace {
+
+constexpr std::size_t kHugePage = std::size_t(1) << 21;
+/// Blocks from this size on get huge pages (numpy advises its own arrays from 4 MiB on too).
+constexpr std::size_t kHugeBlock = std::size_t(4) << 20;
+
+/// Memory for the fresh output arrays of one call. Fresh memory costs its first writer a page
+/// fault per page, which for a million projected points took longer than the projection. numpy
+/// asks for transparent huge pages for its arrays from 4 MiB on, but its arrays start anywhere:
+/// the partial 2 MiB at either end stay 4 KiB pages, and the (N,) mask (1 MB for a million
+/// points) is below its threshold. A block from kHugeBlock on is aligned to 2 MiB, padded to
+/// whole huge pages (at most 2 MiB more) and advised for them where the system leaves that to
+/// madvise, as Debian's default does (a hint: where it is refused the block keeps 4 KiB pages).
+/// Smaller blocks are 64-byte aligned. A block freed and asked for again comes back from the
+/// allocator already mapped, as numpy's own arrays do.
+class Block {
+ public:
+  explicit Block(std::size_t bytes) : align_(bytes >= kHugeBlock ? kHugePage : 64) {
+    bytes = std::max(align_, (bytes + align_ - 1) / align_ * align_);
+    data_ = static_cast<char*>(::operator new(bytes, std::align_val_t(align_)));
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (align_ == kHugePage) madvise(data_, bytes, MADV_HUGEPAGE);
+#endif
+  }
+  ~Block() { ::operator delete(data_, std::align_val_t(align_)); }
+  Block(const Block&) = delete;
+  Block& operator=(const Block&) = delete;
+  char* data() const { return data_; }
+
+ private:
+  std::size_t align_;
+  char* data_ = nullptr;
+};
+
+struct ArraySpec {
+  py::dtype dtype;
+  std::vector<py::ssize_t> shape;
+  std::vector<py::ssize_t> strides;  ///< bytes; empty: C order. Either way a compact layout.
+};
+
+/// Fresh arrays over one new Block, each on a 64-byte boundary; the block is freed when the
+/// last of them goes.
+std::vector<py::array> new_arrays(const std::vector<ArraySpec>& specs) {
+  std::vector<std::size_t> offsets;
+  std::size_t bytes = 0;
+  for (const ArraySpec& a : specs) {
+    offsets.push_back(bytes);
+    std::size_t size = std::size_t(a.dtype.itemsize());
+    for (const py::ssize_t d : a.shape) size *= std::size_t(d);
+    bytes += (size + 63) / 64 * 64;
+  }
+  auto block = std::make_unique<Block>(bytes);
+  char* data = block->data();
+  py::capsule base(block.get(), [](void* p) { delete static_cast<Block*>(p); });
+  block.release();  // owned by the capsule now
+  std::vector<py::array> arrays;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    arrays.emplace_back(specs[i].dtype, specs[i].shape, specs[i].strides, data + offsets[i], base);
+  }
+  return arrays;
+}
+
+/// The bytes from the lowest to the highest element of a non-empty array.
+std::pair<std::uintptr_t, std::uintptr_t> byte_span(const py::array& a) {
+  auto lo = reinterpret_cast<std::uintptr_t>(a.data()), hi = lo + std::uintptr_t(a.itemsize()) - 1;
+  for (py::ssize_t d = 0; d < a.ndim(); ++d) {
+    const py::ssize_t step = (a.shape(d) - 1) * a.strides(d);
+    (step < 0 ? lo : hi) += std::uintptr_t(step);  // wraps for a negative step: lo decreases
+  }
+  return {lo, hi};
+}
+
+bool shares_memory(const py::array& a, const py::array& b) {
+  if (a.size() == 0 || b.size() == 0) return false;
+  const auto [a0, a1] = byte_span(a);
+  const auto [b0, b1] = byte_span(b);
+  if (a1 < b0 || b1 < a0) return false;
+  // The spans overlap: numpy's exact test (other columns of the same array share none).
+  return py::module_::import("numpy").attr("shares_memory")(a, b).cast<bool>();
+}
+
+/// "(a, b)", or "(a,)" for one value.
+std::string tuple_text(const std::vector<py::ssize_t>& v) {
+  std::string s = "(";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + std::to_string(v[i]);
+  return s + (v.size() == 1 ? ",)" : ")");
+}
+
+std::string strides_text(const py::array& a) {
+  return tuple_text(std::vector<py::ssize_t>(a.strides(), a.strides() + a.ndim()));
+}
+
+/// The caller's output array `obj` after the checks of batch_outputs(); `where` names it in
+/// errors ("project: out[0] (uv)"), `layout_ok` says whether its strides are ones the call writes.
+template <class LayoutOk>
+py::array out_array(const std::string& where, const py::handle& obj, const py::dtype& dtype,
+                    const std::string& dtype_note, const std::vector<py::ssize_t>& shape,
+                    const LayoutOk& layout_ok, const std::string& layout) {
+  if (!py::isinstance<py::array>(obj)) {
+    throw py::type_error(where + " must be a numpy array or None, got " +
+                         std::string(py::str(obj.get_type().attr("__name__"))));
+  }
+  const auto a = py::reinterpret_borrow<py::array>(obj);
+  if (!a.dtype().is(dtype)) {
+    throw py::type_error(where + " must have dtype " + dtype.attr("name").cast<std::string>() +
+                         dtype_note + ", got " + std::string(py::str(a.dtype())));
+  }
+  if (std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()) != shape) {
+    throw py::value_error(where + " must have shape " + tuple_text(shape) + ", got " +
+                          shape_text(a));
+  }
+  if (!a.writeable()) throw py::value_error(where + " is read-only");
+  if (a.size() > 0 && !layout_ok(a)) {  // (numpy gives empty arrays any strides)
+    throw py::value_error(where + " must be " + layout + "; got strides " + strides_text(a));
+  }
+  return a;
+}
+
+}  // namespace
+
+template <class T>
+py::tuple BatchOutputs<T>::result() const {
+  if (jacobian.is_none()) return py::make_tuple(values, valid);
+  return py::make_tuple(values, valid, jacobian);
+}
+
+template <class T>
+BatchOutputs<T> batch_outputs(const BatchNames& names, Eigen::Index n, int k, int kj,
+                              bool jacobians, const py::handle& out, const py::array& input) {
+  const std::size_t count = jacobians ? 3 : 2;
+  const std::string what[3] = {"out[0] (" + std::string(names.values) + ")", "out[1] (valid)",
+                               "out[2] (" + std::string(names.jacobian) + ")"};
+  const std::string where = std::string(names.function) + ": ";
+  std::vector<py::object> given(count, py::none());
+  if (!out.is_none()) {
+    const std::string expected = "(" + std::string(names.values) + ", valid" +
+                                 (jacobians ? ", " + std::string(names.jacobian) : "") + ")";
+    if (!py::isinstance<py::tuple>(out) && !py::isinstance<py::list>(out)) {
+      throw py::type_error(std::string(names.function) + ": out must be a tuple " + expected +
+                           " of arrays or None");
+    }
+    const auto s = py::reinterpret_borrow<py::sequence>(out);
+    if (s.size() != count) {
+      throw py::value_error(std::string(names.function) + ": out must hold " +
+                            std::to_string(count) + " entries " + expected + ", got " +
+                            std::to_string(s.size()));
+    }
+    for (std::size_t i = 0; i < count; ++i) given[i] = s[i];
+  }
+  const py::ssize_t N = py::ssize_t(n), item = sizeof(T);
+  const py::dtype dt = py::dtype::of<T>(), db = py::dtype::of<bool>();
+  const std::vector<py::ssize_t> shapes[3] = {{N, k}, {N}, {N, k, kj}};
+  const std::vector<py::ssize_t> jac_strides{k * kj * item, item, k * item};
+  std::vector<py::object> arrays(count);  // null where fresh arrays are needed
+  const std::string like = input.dtype().is(dt) ? " like the " + std::string(names.input) : "";
+  if (!given[0].is_none()) {
+    arrays[0] = out_array(
+        where + what[0], given[0], dt, like, shapes[0],
+        [&](const py::array& a) {
+          return a.strides(1) == item &&
+                 (N <= 1 || (a.strides(0) % item == 0 && a.strides(0) >= k * item));
+        },
+        "C-contiguous (or rows of a wider array): each row's coordinates adjacent");
+  }
+  if (!given[1].is_none()) {
+    arrays[1] = out_array(
+        where + what[1], given[1], db, "", shapes[1],
+        [&](const py::array& a) { return N <= 1 || a.strides(0) == 1; }, "contiguous");
+  }
+  if (jacobians && !given[2].is_none()) {
+    const std::string layout = "laid out as " + std::string(names.function) +
+                               " returns it, strides " + tuple_text(jac_strides) +
+                               ", as np.empty((N, " + std::to_string(kj) + ", " +
+                               std::to_string(k) + "), dtype).transpose(0, 2, 1) has";
+    arrays[2] = out_array(
+        where + what[2], given[2], dt, like, shapes[2],
+        [&](const py::array& a) {
+          return a.strides(1) == jac_strides[1] && a.strides(2) == jac_strides[2] &&
+                 (N <= 1 || a.strides(0) == jac_strides[0]);
+        },
+        layout);
+  }
+  const auto array = [&](std::size_t i) { return py::reinterpret_borrow<py::array>(arrays[i]); };
+  for (std::size_t i = 0; i < count; ++i) {
+    if (!arrays[i]) continue;
+    if (shares_memory(array(i), input)) {
+      throw py::value_error(where + what[i] + " shares memory with the " + names.input);
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (arrays[j] && shares_memory(array(i), array(j))) {
+        throw py::value_error(where + what[j] + " and " + what[i] + " share memory");
+      }
+    }
+  }
+  // Fresh arrays: the values and the mask in one block, the Jacobian (often dropped) in its own.
+  std::vector<ArraySpec> fresh;
+  if (!arrays[0]) fresh.push_back({dt, shapes[0], {}});
+  if (!arrays[1]) fresh.push_back({db, shapes[1], {}});
+  if (!fresh.empty()) {
+    std::vector<py::array> made = new_arrays(fresh);
+    std::size_t next = 0;
+    if (!arrays[0]) arrays[0] = made[next++];
+    if (!arrays[1]) arrays[1] = made[next++];
+  }
+  if (jacobians && !arrays[2]) arrays[2] = new_arrays({{dt, shapes[2], jac_strides}})[0];
+  BatchOutputs<T> o;
+  o.values = array(0);
+  o.valid = array(1);
+  o.values_data = static_cast<T*>(o.values.mutable_data());
+  o.values_stride = N <= 1 ? k : Eigen::Index(o.values.strides(0) / item);
+  o.valid_data = static_cast<bool*>(o.valid.mutable_data());
+  if (jacobians) {
+    o.jacobian = arrays[2];
+    o.jacobian_data = static_cast<T*>(array(2).mutable_data());
+  }
+  return o;
+}
+
+template struct BatchOutputs<float>;
+template struct BatchOutputs<double>;
+template BatchOutputs<float> batch_outputs<float>(const BatchNames&, Eigen::Index, int, int, bool,
+                                                  const py::handle&, const py::array&);
+template BatchOutputs<double> batch_outputs<double>(const BatchNames&, Eigen::Index, int, int, bool,
+                                                    const py::handle&, const py::array&);
+
 // ----------------------------------------------------------------------------------- cameras
 
 namespace {
@@ -198,78 +431,50 @@ Eigen::VectorXd params_vector(const py::handle& obj) {
   return p;
 }
 
-/// A numpy array over memory owned by `owner` (freed with the array).
-template <class T, class Owner>
-py::array owned_array(std::unique_ptr<Owner> owner, const T* data, std::vector<py::ssize_t> shape,
-                      std::vector<py::ssize_t> strides) {
-  Owner* raw = owner.release();
-  py::capsule base(raw, [](void* p) { delete static_cast<Owner*>(p); });
-  return py::array(py::dtype::of<T>(), std::move(shape), std::move(strides), data, base);
-}
-
-/// Asks the kernel to back [data, data + bytes) with transparent huge pages (where the system
-/// leaves that to madvise, as Debian's default does), as numpy does for its own large arrays:
-/// a fresh Jacobian buffer of a million points (48 MB) otherwise costs its writer a page fault
-/// per 4 KiB, several times the time of the projection itself. A hint only: failures are ignored.
-inline void advise_huge_pages(void* data, std::size_t bytes) {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr std::uintptr_t kHuge = std::uintptr_t(1) << 21;
-  if (bytes < 4 * kHuge) return;
-  const std::uintptr_t begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
-  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
-  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#else
-  (void)data;
-  (void)bytes;
-#endif
-}
+constexpr BatchNames kProjectNames{"project", "points", "uv", "d_uv_d_point"};
+constexpr BatchNames kUnprojectNames{"unproject", "uv", "rays", "d_ray_d_uv"};
 
 /// project (KIn = 3, KOut = 2) or unproject (2, 3) of every row of `input`.
 template <int KIn, int KOut, class T>
-py::tuple batch(const AnyCamera<T>& camera, const py::array& input, bool jacobians, int threads) {
+py::tuple batch(const AnyCamera<T>& camera, const py::array& input, bool jacobians, int threads,
+                const py::handle& out) {
   constexpr bool kProject = KIn == 3;
-  const char* what = kProject ? "project: points" : "unproject: uv";
+  const BatchNames& names = kProject ? kProjectNames : kUnprojectNames;
   if (threads < 0) throw py::value_error("threads must be >= 0 (0: one per hardware thread)");
-  const Rows<T> in = rows<T>(input, KIn, what);
+  const Rows<T> in = rows<T>(input, KIn, kProject ? "project: points" : "unproject: uv");
   const Eigen::Index n = in.n;
-  py::array_t<T> out = new_array<T>({py::ssize_t(n), KOut});
-  auto valid = py::array_t<bool>(py::ssize_t(n));
-  using Out = Eigen::Matrix<T, KOut, Eigen::Dynamic>;
-  auto jac = jacobians ? std::make_unique<Out>(KOut, KIn * n) : nullptr;
-  if (jac) advise_huge_pages(jac->data(), std::size_t(jac->size()) * sizeof(T));
+  const BatchOutputs<T> o = batch_outputs<T>(names, n, KOut, KIn, jacobians, out, input);
   {
+    using Out = Eigen::Matrix<T, KOut, Eigen::Dynamic>;
     const Eigen::Map<const Eigen::Matrix<T, KIn, Eigen::Dynamic>, 0, Eigen::OuterStride<>> points(
         in.data, KIn, n, Eigen::OuterStride<>(in.stride));
-    Eigen::Map<Out> result(out.mutable_data(), KOut, n);
-    Eigen::Map<ValidMask> mask(valid.mutable_data(), n);
+    Eigen::Map<Out, 0, Eigen::OuterStride<>> result(o.values_data, KOut, n,
+                                                    Eigen::OuterStride<>(o.values_stride));
+    Eigen::Map<ValidMask> mask(o.valid_data, n);
+    // The Jacobians are KOut x (KIn n), column-major: entry (r, c) of point i is at
+    // (KIn i + c) KOut + r, the (N, KOut, KIn) array's strides (KIn KOut, 1, KOut) elements.
+    Eigen::Map<Out> jac(o.jacobian_data, KOut, jacobians ? KIn * n : 0);
     Parallel parallel;
     parallel.threads = threads;
     py::gil_scoped_release release;
     if constexpr (kProject) {
-      project_points(camera, points, result, mask, jac.get(), parallel);
+      project_points(camera, points, result, mask, jacobians ? &jac : nullptr, parallel);
     } else {
-      unproject_points(camera, points, result, mask, jac.get(), parallel);
+      unproject_points(camera, points, result, mask, jacobians ? &jac : nullptr, parallel);
     }
   }
-  if (!jacobians) return py::make_tuple(out, valid);
-  // The Jacobians are KOut x (KIn n), column-major: entry (r, c) of point i is at
-  // (KIn i + c) KOut + r, so the (N, KOut, KIn) array has strides (KIn KOut, 1, KOut) elements.
-  const py::ssize_t s = sizeof(T);
-  const T* data = jac->data();
-  if (n == 0) return py::make_tuple(out, valid, new_array<T>({0, KOut, KIn}));
-  py::array j = owned_array<T>(std::move(jac), data, {py::ssize_t(n), KOut, KIn},
-                               {KIn * KOut * s, s, KOut * s});
-  return py::make_tuple(out, valid, j);
+  return o.result();
 }
 
 template <int KIn, int KOut>
-py::tuple batch_dispatch(const Camera& camera, const py::handle& obj, bool jacobians, int threads) {
+py::tuple batch_dispatch(const Camera& camera, const py::handle& obj, bool jacobians, int threads,
+                         const py::handle& out) {
   const py::array a = as_array(obj);
   switch (dtype_of(a)) {
     case Dtype::kFloat32:
-      return batch<KIn, KOut>(camera.f(), a, jacobians, threads);
+      return batch<KIn, KOut>(camera.f(), a, jacobians, threads, out);
     case Dtype::kFloat64:
-      return batch<KIn, KOut>(camera.d(), a, jacobians, threads);
+      return batch<KIn, KOut>(camera.d(), a, jacobians, threads, out);
     default:
       break;
   }
@@ -320,13 +525,22 @@ valid (N,) bool; where valid is False the pixel must not be used. With jacobians
 d_uv_d_point, (N, 2, 3). A C-contiguous array (or rows of a wider one) is read in place; the
 GIL is released while the points are projected; threads > 1 (0: all cores) splits large
 batches over threads.
-Raises TypeError for another dtype, ValueError for another shape.)";
+out: arrays to write the results into instead of new ones, as numpy's ufuncs take them: a
+tuple (uv, valid), or (uv, valid, d_uv_d_point) with jacobians=True, each an array or None (a
+new one); the same arrays are returned. Each must have the dtype and shape returned, be
+writeable, share no memory with the points or another output, and be laid out as returned:
+uv C-contiguous or rows of a wider array, valid contiguous, d_uv_d_point with each point's
+2x3 block column-major (np.empty((N, 3, 2), dtype).transpose(0, 2, 1), or a Jacobian array a
+call returned). New results of 4 MiB or more are allocated on 2 MiB (huge) pages.
+Raises TypeError for another dtype, ValueError for another shape (of the points or of out).)";
 
 constexpr const char* kUnprojectDoc = R"(Unprojects pixels to unit rays.
 
 uv: (N, 2) float32 or float64 array of pixels (pixel centres at integer coordinates).
 Returns (rays, valid): rays (N, 3) of unit length, valid (N,) bool; with jacobians=True also
-d_ray_d_uv, (N, 3, 2). Same array rules as project().)";
+d_ray_d_uv, (N, 3, 2) with each point's 3x2 block column-major. out: (rays, valid) or (rays,
+valid, d_ray_d_uv) to write into (np.empty((N, 2, 3), dtype).transpose(0, 2, 1) for the
+Jacobian). Same array rules as project().)";
 
 template <class Model>
 void bind_model(py::module_& m, py::class_<Camera>& base, const char* cls, const char* doc) {
@@ -341,14 +555,6 @@ void bind_model(py::module_& m, py::class_<Camera>& base, const char* cls, const
 }  // namespace
 
 py::object wrap_camera(const AnyCamera<double>& camera) { return py::cast(make_camera(camera)); }
-
-template <class T>
-py::array_t<T> new_array(std::initializer_list<py::ssize_t> shape) {
-  return py::array_t<T>(std::vector<py::ssize_t>(shape));
-}
-template py::array_t<float> new_array<float>(std::initializer_list<py::ssize_t>);
-template py::array_t<double> new_array<double>(std::initializer_list<py::ssize_t>);
-template py::array_t<bool> new_array<bool>(std::initializer_list<py::ssize_t>);
 
 void init_cameras(py::module_& m) {
   py::class_<Camera> camera(m, "Camera", R"(A camera of any fishproj model.
@@ -373,9 +579,9 @@ KannalaBrandt4) derive from Camera.)");
           "num_params", [](const Camera& c) { return c.d().num_params(); },
           "The number of parameters.")
       .def("project", &batch_dispatch<3, 2>, py::arg("points"), py::arg("jacobians") = false,
-           py::arg("threads") = 1, kProjectDoc)
+           py::arg("threads") = 1, py::kw_only(), py::arg("out") = py::none(), kProjectDoc)
       .def("unproject", &batch_dispatch<2, 3>, py::arg("uv"), py::arg("jacobians") = false,
-           py::arg("threads") = 1, kUnprojectDoc)
+           py::arg("threads") = 1, py::kw_only(), py::arg("out") = py::none(), kUnprojectDoc)
       .def("__repr__", [](const Camera& c) {
         std::string s = "fishproj.camera('" + std::string(c.d().name()) + "', [";
         const Eigen::VectorXd p = c.d().params();

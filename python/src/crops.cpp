@@ -35,6 +35,26 @@ Box box_arg(const py::handle& obj) {
   return Box{r.data[0], r.data[1], r.data[2], r.data[3]};
 }
 
+AntiAlias anti_alias_arg(const std::string& name) {
+  for (const AntiAlias a : {AntiAlias::kNone, AntiAlias::kSupersample, AntiAlias::kPyramid}) {
+    if (name == anti_alias_name(a)) return a;
+  }
+  throw py::value_error("anti_alias: expected 'none', 'supersample' or 'pyramid', got '" + name +
+                        "'");
+}
+
+const char* anti_alias_name(AntiAlias a) {
+  switch (a) {
+    case AntiAlias::kNone:
+      return "none";
+    case AntiAlias::kSupersample:
+      return "supersample";
+    case AntiAlias::kPyramid:
+      return "pyramid";
+  }
+  return "?";
+}
+
 namespace {
 
 Eigen::Vector2i size_arg(const py::handle& obj, const char* what) {
@@ -67,22 +87,25 @@ Crop make_crop(const Camera& input, const py::handle& image_size, const py::hand
   return c;
 }
 
+constexpr BatchNames kToInputNames{"to_input", "uv", "uv_input", ""};
+constexpr BatchNames kFromInputNames{"from_input", "uv", "uv_crop", ""};
+
 /// Crop -> input (to_input = true) or input -> crop pixels of every row of `uv`.
-py::tuple transfer(const Crop& c, const py::handle& obj, bool to_input) {
-  const Rows<double> in = rows_any<double>(obj, 2, to_input ? "to_input: uv" : "from_input: uv");
-  py::array_t<double> out = new_array<double>({py::ssize_t(in.n), 2});
-  auto valid = py::array_t<bool>(py::ssize_t(in.n));
-  double* o = out.mutable_data();
-  bool* v = valid.mutable_data();
+py::tuple transfer(const Crop& c, const py::handle& obj, bool to_input, const py::handle& out) {
+  const py::array a = as_array(obj);
+  const Rows<double> in = rows_any<double>(a, 2, to_input ? "to_input: uv" : "from_input: uv");
+  const BatchOutputs<double> o =
+      batch_outputs<double>(to_input ? kToInputNames : kFromInputNames, in.n, 2, 0, false, out, a);
   {
     py::gil_scoped_release release;
     for (Eigen::Index i = 0; i < in.n; ++i) {
       const Eigen::Map<const Eigen::Vector2d> p(in.data + i * in.stride);
-      Eigen::Map<Eigen::Vector2d> q(o + 2 * i);
-      v[i] = to_input ? crop_to_input(c.crop, c.input, p, q) : input_to_crop(c.crop, c.input, p, q);
+      Eigen::Map<Eigen::Vector2d> q(o.values_data + i * o.values_stride);
+      o.valid_data[i] =
+          to_input ? crop_to_input(c.crop, c.input, p, q) : input_to_crop(c.crop, c.input, p, q);
     }
   }
-  return py::make_tuple(out, valid);
+  return o.result();
 }
 
 /// A read-only view of an (H, W) or (H, W, C) image array; copied when its pixels are not
@@ -107,14 +130,6 @@ ImageView<const E> image_view(py::array& a) {
   if (!interleaved) a = py::array_t<E, py::array::c_style | py::array::forcecast>::ensure(a);
   return ImageView<const E>(static_cast<const E*>(a.data()), int(a.shape(1)), int(a.shape(0)),
                             channels, std::ptrdiff_t(a.strides(0)));
-}
-
-AntiAlias anti_alias_arg(const std::string& name) {
-  if (name == "none") return AntiAlias::kNone;
-  if (name == "supersample") return AntiAlias::kSupersample;
-  if (name == "pyramid") return AntiAlias::kPyramid;
-  throw py::value_error("anti_alias: expected 'none', 'supersample' or 'pyramid', got '" + name +
-                        "'");
 }
 
 template <class E>
@@ -218,13 +233,21 @@ image size it was made for.)")
           [](const Crop& c) { return py::make_tuple(c.image_size.x(), c.image_size.y()); },
           "(width, height) of the input image.")
       .def(
-          "to_input", [](const Crop& c, const py::handle& uv) { return transfer(c, uv, true); },
-          py::arg("uv"),
-          "Crop pixels (N, 2) to input-image pixels: (uv_input, valid); valid is False where "
-          "either model is invalid.")
+          "to_input",
+          [](const Crop& c, const py::handle& uv, const py::handle& out) {
+            return transfer(c, uv, true, out);
+          },
+          py::arg("uv"), py::kw_only(), py::arg("out") = py::none(),
+          "Crop pixels (N, 2) to input-image pixels: (uv_input, valid) float64 and bool; valid "
+          "is False where either model is invalid. out: (uv_input, valid) arrays to write "
+          "into, with Camera.project's rules.")
       .def(
-          "from_input", [](const Crop& c, const py::handle& uv) { return transfer(c, uv, false); },
-          py::arg("uv"), "Input-image pixels (N, 2) to crop pixels: (uv_crop, valid).");
+          "from_input",
+          [](const Crop& c, const py::handle& uv, const py::handle& out) {
+            return transfer(c, uv, false, out);
+          },
+          py::arg("uv"), py::kw_only(), py::arg("out") = py::none(),
+          "Input-image pixels (N, 2) to crop pixels: (uv_crop, valid); out as to_input's.");
 
   m.def("make_crop_camera", &make_crop, py::arg("input"), py::arg("image_size"), py::arg("box"),
         py::arg("projection"), py::arg("width") = 256, py::arg("height") = 256,

@@ -209,3 +209,112 @@ def test_errors():
     with pytest.raises(ValueError, match="1-D"):
         fishproj.camera("pinhole", [[1, 2], [3, 4]])
     assert "fishproj.camera('ds'" in repr(cam)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_out_arrays_are_written_in_place(dtype, rng):
+    cam = fishproj.camera("ds", MV_2P4MP_195)
+    p = sphere_points(rng, 500, 97).astype(dtype)
+    uv_ref, valid_ref, J_ref = cam.project(p, jacobians=True)
+    valid_ref[::7] = False  # the points are all valid: out's flags must be written, not kept
+    uv, valid = np.full((500, 2), np.nan, dtype), np.zeros(500, bool)
+    J = np.empty((500, 3, 2), dtype).transpose(0, 2, 1)
+    r = cam.project(p, jacobians=True, out=(uv, valid, J))
+    assert r[0] is uv and r[1] is valid and r[2] is J
+    np.testing.assert_array_equal(uv, uv_ref)
+    assert valid.all()
+    np.testing.assert_array_equal(J, J_ref)
+    # A Jacobian array a call returned is a valid out; None entries are made fresh.
+    uv2, valid2, J2 = cam.project(p[::-1], jacobians=True, out=(None, None, J_ref))
+    assert J2 is J_ref
+    np.testing.assert_array_equal(uv2, uv_ref[::-1])
+    np.testing.assert_array_equal(J_ref, J[::-1])
+    # Rows of a wider array, beside the points in the same array (no memory shared).
+    wide = np.zeros((500, 6), dtype)
+    wide[:, :3] = p
+    uv3, valid3 = cam.project(wide[:, :3], out=(wide[:, 3:5], None))
+    np.testing.assert_array_equal(wide[:, 3:5], uv_ref)
+    np.testing.assert_array_equal(wide[:, :3], p)
+    assert valid3.all() and (wide[:, 5] == 0).all()
+    # unproject the same way, and a list for out.
+    rays_ref, rvalid_ref, Jr_ref = cam.unproject(uv_ref, jacobians=True)
+    rays, rvalid = np.empty((500, 3), dtype), np.empty(500, bool)
+    Jr = np.empty((500, 2, 3), dtype).transpose(0, 2, 1)
+    r = cam.unproject(uv_ref, jacobians=True, out=[rays, rvalid, Jr])
+    assert r[0] is rays and r[2] is Jr
+    np.testing.assert_array_equal(rays, rays_ref)
+    np.testing.assert_array_equal(rvalid, rvalid_ref)
+    np.testing.assert_array_equal(Jr, Jr_ref)
+    # Invalid points clear the given flags.
+    q = p.copy()
+    q[::7] = np.nan
+    _, v = cam.project(q, out=(None, np.ones(500, bool)))
+    np.testing.assert_array_equal(v, valid_ref)
+    # Empty batches.
+    e = cam.project(np.zeros((0, 3), dtype), jacobians=True,
+                    out=(np.empty((0, 2), dtype), np.empty(0, bool), None))
+    assert e[0].shape == (0, 2) and e[2].shape == (0, 2, 3)
+
+
+def test_out_array_errors(rng):
+    cam = fishproj.camera("ds", MV_2P4MP_195)
+    p = sphere_points(rng, 50, 90)
+    uv, valid = np.empty((50, 2)), np.empty(50, bool)
+    J = np.empty((50, 3, 2)).transpose(0, 2, 1)
+    cases = [
+        (TypeError, r"out\[0\] \(uv\) must have dtype float64 like the points, got float32",
+         dict(out=(uv.astype(np.float32), valid))),
+        (TypeError, r"out\[1\] \(valid\) must have dtype bool, got uint8",
+         dict(out=(uv, valid.view(np.uint8)))),
+        (TypeError, r"out\[0\] \(uv\) must be a numpy array or None, got list",
+         dict(out=(uv.tolist(), valid))),
+        (TypeError, r"out must be a tuple \(uv, valid\)", dict(out=uv)),
+        (ValueError, r"out must hold 3 entries \(uv, valid, d_uv_d_point\), got 2",
+         dict(out=(uv, valid), jacobians=True)),
+        (ValueError, r"out must hold 2 entries \(uv, valid\), got 3", dict(out=(uv, valid, J))),
+        (ValueError, r"out\[0\] \(uv\) must have shape \(50, 2\), got \(49, 2\)",
+         dict(out=(uv[:49], valid))),
+        (ValueError, r"out\[1\] \(valid\) must have shape \(50,\), got \(50, 1\)",
+         dict(out=(uv, valid[:, None]))),
+        (ValueError, r"out\[0\] \(uv\) is read-only",
+         dict(out=(np.broadcast_to(uv, (50, 2)), valid))),
+        (ValueError, r"out\[0\] \(uv\) must be C-contiguous .*got strides \(8, 400\)",
+         dict(out=(np.asfortranarray(uv), valid))),
+        (ValueError, r"out\[1\] \(valid\) must be contiguous; got strides \(2,\)",
+         dict(out=(uv, np.empty(100, bool)[::2]))),
+        (ValueError, r"out\[2\] \(d_uv_d_point\) must be laid out as project returns it, "
+         r"strides \(48, 8, 16\).*got strides \(48, 24, 8\)",
+         dict(out=(uv, valid, np.empty((50, 2, 3))), jacobians=True)),
+        (ValueError, r"out\[0\] \(uv\) shares memory with the points", dict(out=(p[:, :2], valid))),
+    ]
+    before = p.copy()
+    for error, message, kwargs in cases:
+        with pytest.raises(error, match=message):
+            cam.project(p, **kwargs)
+    np.testing.assert_array_equal(p, before)  # nothing written on an error
+    # Outputs that overlap each other (views of one buffer).
+    buf = np.zeros(50 * 8)
+    with pytest.raises(ValueError, match=r"out\[0\] \(uv\) and out\[2\] \(d_uv_d_point\) share"):
+        cam.project(p, jacobians=True,
+                    out=(buf[:100].reshape(50, 2), valid,
+                         buf[50:350].reshape(50, 3, 2).transpose(0, 2, 1)))
+    assert (buf == 0).all()
+    with pytest.raises(ValueError, match=r"unproject: out\[0\] \(rays\) shares memory with the uv"):
+        wide = np.zeros((50, 5))
+        cam.unproject(wide[:, 1:3], out=(wide[:, 2:5], None))
+
+
+def test_fresh_outputs_huge_page_blocks(rng):
+    cam = fishproj.camera("ds", MV_2P4MP_195)
+    p = sphere_points(rng, 600_000, 97)  # uv and valid: 4.8 MB + 0.6 MB, one block of >= 4 MiB
+    uv, valid, J = cam.project(p, jacobians=True)
+    huge = 1 << 21
+    assert uv.ctypes.data % huge == 0 and J.ctypes.data % huge == 0
+    assert uv.flags.c_contiguous and valid.flags.c_contiguous and uv.flags.writeable
+    # The mask lies in the values' block, which lives as long as either array.
+    assert valid.ctypes.data == uv.ctypes.data + uv.nbytes
+    ref = valid.copy()
+    del uv, J
+    np.testing.assert_array_equal(valid, ref)
+    small_uv, _ = cam.project(p[:1000])
+    assert small_uv.ctypes.data % 64 == 0

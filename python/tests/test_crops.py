@@ -51,6 +51,24 @@ def test_point_transfer_round_trip(lens, rng):
     assert valid.all() and bvalid.all()
     # Two exact mappings in double: 1e-7 crop px.
     np.testing.assert_allclose(back, uv, atol=1e-7)
+    # Into the caller's arrays (Camera.project's rules): the same values, the same objects.
+    out = (np.full((500, 2), np.nan), np.zeros(500, bool))
+    r = crop.to_input(uv, out=out)
+    assert r[0] is out[0] and r[1] is out[1] and out[1].all()
+    np.testing.assert_array_equal(out[0], x)
+    wide = np.zeros((500, 4))
+    wide[:, :2] = x
+    r = crop.from_input(wide[:, :2], out=(wide[:, 2:], None))
+    np.testing.assert_array_equal(wide[:, 2:], back)
+    assert r[1].all()
+    with pytest.raises(ValueError, match=r"from_input: out\[0\] \(uv_crop\) shares memory"):
+        crop.from_input(wide[:, :2], out=(wide[:, 1:3], None))
+    with pytest.raises(TypeError, match=r"to_input: out\[0\] \(uv_input\) must have dtype "
+                       r"float64 like the uv, got float32"):
+        crop.to_input(uv, out=(out[0].astype(np.float32), None))
+    # float32 pixels give float64 results all the same.
+    with pytest.raises(TypeError, match=r"out\[0\] \(uv_input\) must have dtype float64, got"):
+        crop.to_input(uv.astype(np.float32), out=(out[0].astype(np.float32), None))
 
 
 def scene_image(channels, dtype):

@@ -27,7 +27,8 @@
 ///    functions document; nothing throws or crashes for them.
 ///  - Point Jacobians, when asked for: d_uv_d_point is 2 x 3n, its block
 ///    `d_uv_d_point.middleCols<3>(3 * i)` is d uv_i / d point_i; d_ray_d_uv is 3 x 2n, block
-///    `middleCols<2>(2 * i)` is d ray_i / d uv_i.
+///    `middleCols<2>(2 * i)` is d ray_i / d uv_i. Pass a matrix (resized to that size) or an
+///    `Eigen::Map` of one over memory of the caller's, which must already have that size.
 ///  - Inputs and outputs may be any Eigen expression with unit inner stride (blocks, Maps of
 ///    other memory, e.g. `Eigen::Matrix4Xf::topRows<3>()`); the fast path is for compact
 ///    columns (outer stride 3 and 2). Sizes must agree: std::invalid_argument otherwise.
@@ -73,12 +74,14 @@ using ValidMask = Eigen::Array<bool, 1, Eigen::Dynamic>;
 
 namespace detail {
 template <class J, class M>
-inline constexpr bool kBatchJacobian = std::is_same_v<J, std::nullptr_t> || std::is_same_v<J, M*>;
+inline constexpr bool kBatchJacobian =
+    std::is_same_v<J, std::nullptr_t> || std::is_same_v<J, M*> || std::is_same_v<J, Eigen::Map<M>*>;
 }  // namespace detail
 
 /// Projects every column of `points` (3 x n) into `uv` (2 x n); `valid` (n) gets the
-/// validity flags. Optionally the point Jacobians (resized to 2 x 3n). Returns the number of
-/// valid points. \throws std::invalid_argument when the sizes do not agree.
+/// validity flags. Optionally the point Jacobians: a Points2 (resized to 2 x 3n) or an
+/// Eigen::Map<Points2> of that size. Returns the number of valid points.
+/// \throws std::invalid_argument when the sizes do not agree.
 template <class Camera, class J = std::nullptr_t,
           class = std::enable_if_t<detail::kBatchJacobian<J, Points2<typename Camera::Scalar>>>>
 Eigen::Index project_points(const Camera& camera,
@@ -88,8 +91,9 @@ Eigen::Index project_points(const Camera& camera,
                             const Parallel& parallel = Parallel());
 
 /// Unprojects every column of `uv` (2 x n) to a unit ray in `rays` (3 x n); `valid` (n) gets
-/// the validity flags. Optionally the point Jacobians (resized to 3 x 2n). Returns the number
-/// of valid points. \throws std::invalid_argument when the sizes do not agree.
+/// the validity flags. Optionally the point Jacobians: a Points3 (resized to 3 x 2n) or an
+/// Eigen::Map<Points3> of that size. Returns the number of valid points.
+/// \throws std::invalid_argument when the sizes do not agree.
 template <class Camera, class J = std::nullptr_t,
           class = std::enable_if_t<detail::kBatchJacobian<J, Points3<typename Camera::Scalar>>>>
 Eigen::Index unproject_points(const Camera& camera,
@@ -274,7 +278,11 @@ Eigen::Index batch_entry(const char* function, const Camera& camera,
   T* jac = nullptr;
   if constexpr (!std::is_same_v<J, std::nullptr_t>) {
     if (jacobian != nullptr) {
-      jacobian->resize(KOut, KIn * n);
+      if constexpr (std::is_same_v<J, Eigen::Map<Eigen::Matrix<T, KOut, Eigen::Dynamic>>*>) {
+        batch_check_size(function, "the Jacobian map", jacobian->cols(), KIn * n);
+      } else {
+        jacobian->resize(KOut, KIn * n);
+      }
       jac = jacobian->data();
     }
   }
