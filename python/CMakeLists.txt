@@ -63,6 +63,15 @@ if(FISHPROJ_BUILD_TESTS)
   add_test(NAME python.pytest
     COMMAND ${PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(python.pytest PROPERTIES TIMEOUT 600
-    ENVIRONMENT "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR};FISHPROJ_SOURCE_DIR=${PROJECT_SOURCE_DIR};FISHPROJ_BINARY_DIR=${PROJECT_BINARY_DIR}")
+  set(_env "PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}" "FISHPROJ_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+           "FISHPROJ_BINARY_DIR=${PROJECT_BINARY_DIR}")
+  # The BlazePose example's test makes the sample with fishproj_make_sample and compares its
+  # people with fishproj_pose's (where the examples are built).
+  foreach(_program make_sample pose)
+    if(TARGET fishproj_${_program})
+      string(TOUPPER ${_program} _name)
+      list(APPEND _env "FISHPROJ_${_name}=$<TARGET_FILE:fishproj_${_program}>")
+    endif()
+  endforeach()
+  set_tests_properties(python.pytest PROPERTIES TIMEOUT 600 ENVIRONMENT "${_env}")
 endif()

@@ -6,11 +6,12 @@ converted BlazePose landmark model run by OpenCV DNN (cv2.dnn) in Python.
     build/examples/fishproj_make_sample --out data/sample
     PYTHONPATH=build/python /usr/bin/python3 examples/python/pose_blazepose.py --out poses.json
 
-The network adapter is the function `blazepose(net)`: crop in (256x256 RGB uint8), 2D crop pixels
-and metric 3D offsets out, with BlazePose's conventions (docs/network.md): landmark x, y have the
+The network adapter is the class `BlazePose`: crop in (256x256 RGB uint8), 2D crop pixels and
+metric 3D offsets out, with BlazePose's conventions (docs/network.md): landmark x, y have the
 pixel edge at 0 (crop pixel = x - 0.5), world landmarks are metres from the hips' midpoint in the
-crop camera's axes; the box's longer side spans 1 / 1.25 of the crop (margin 0.25). Any other
-runtime (onnxruntime, PyTorch) only replaces that function.
+crop camera's axes. Its `crop_options` tell fishproj.estimate_person the crop it needs: 256x256,
+the box's longer side spanning 1 / 1.25 of it (margin 0.25). Any other runtime (onnxruntime,
+PyTorch) only replaces that class.
 """
 import argparse
 import json
@@ -26,18 +27,24 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 BODY = 33  # BlazePose's body landmarks (of 39 with the auxiliary ones)
 
 
-def blazepose(net):
+class BlazePose:
     """A crop network for fishproj.estimate_person over a cv2.dnn BlazePose landmark model."""
-    def predict(crop):
+
+    # The crop BlazePose was trained on: square, the body within 1 / 1.25 of it.
+    crop_options = {"width": 256, "height": 256, "margin": 0.25}
+
+    def __init__(self, net):
+        self.net = net
+
+    def __call__(self, crop):
         blob = cv2.dnn.blobFromImage(crop, 1.0 / 255.0, swapRB=False, crop=False, ddepth=cv2.CV_32F)
-        net.setInput(blob, "input")
-        landmarks, presence, world = net.forward(["landmarks", "presence", "world_landmarks"])
+        self.net.setInput(blob, "input")
+        landmarks, presence, world = self.net.forward(["landmarks", "presence", "world_landmarks"])
         lm = landmarks.reshape(-1, 5)[:BODY]
         uv = lm[:, :2].astype(np.float64) - 0.5           # pixel centres at integers
         offsets = world.reshape(-1, 3)[:BODY].astype(np.float64) * 1000.0  # m -> mm
         confidence = 1.0 / (1.0 + np.exp(-lm[:, 3].astype(np.float64)))
         return uv, offsets, confidence, float(presence.reshape(-1)[0])
-    return predict
 
 
 def main(argv=None):
@@ -68,14 +75,12 @@ def main(argv=None):
         print(f"pose_blazepose.py: cannot read '{args.image}'", file=sys.stderr)
         return 1
     rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-    net = cv2.dnn.readNetFromONNX(args.model)
-    network = blazepose(net)
+    network = BlazePose(cv2.dnn.readNetFromONNX(args.model))
     projection = None if args.projection == "hybrid" else args.projection.upper()
     people = []
     for box in boxes:
         try:
-            e = fishproj.estimate_person(network, cam.camera, rgb, box, projection=projection,
-                                         margin=0.25)
+            e = fishproj.estimate_person(network, cam.camera, rgb, box, projection=projection)
         except (ValueError, RuntimeError) as err:
             print(f"box {box}: {err}")
             continue

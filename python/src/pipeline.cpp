@@ -4,6 +4,7 @@
 
 #include <pybind11/stl.h>
 
+#include <optional>
 #include <string>
 
 #include "bindings.hpp"
@@ -73,9 +74,48 @@ class PythonNetwork {
   CropOptions options_;
 };
 
+/// The crop options `network` says it needs: its attribute `crop_options`, a mapping (or a
+/// callable returning one) with any of the keys width, height and margin; CropOptions' defaults
+/// for the rest, or for all of them where the network has no such attribute.
+CropOptions network_crop_options(const py::object& network) {
+  CropOptions o;
+  if (!py::hasattr(network, "crop_options")) return o;
+  py::object options = network.attr("crop_options");
+  if (PyCallable_Check(options.ptr())) options = options();
+  const py::object mapping = py::module_::import("collections.abc").attr("Mapping");
+  if (!py::isinstance(options, mapping)) {
+    throw py::type_error(
+        "network.crop_options must be a mapping (or return one) with the keys "
+        "width, height, margin; got " +
+        std::string(py::str(options.get_type().attr("__name__"))));
+  }
+  for (const auto& item : options.attr("items")()) {
+    const auto kv = py::reinterpret_borrow<py::tuple>(item);
+    const std::string key = py::str(kv[0]);
+    const py::handle value = kv[1];
+    const std::string where = "network.crop_options['" + key + "']";
+    if (key == "width" || key == "height") {
+      if (!py::isinstance<py::int_>(value) || py::isinstance<py::bool_>(value)) {
+        throw py::type_error(where + " must be an int");
+      }
+      (key == "width" ? o.width : o.height) = value.cast<int>();
+    } else if (key == "margin") {
+      if (!py::isinstance<py::float_>(value) && !py::isinstance<py::int_>(value)) {
+        throw py::type_error(where + " must be a number");
+      }
+      o.margin = value.cast<double>();
+    } else {
+      throw py::value_error("network.crop_options: unknown key '" + key +
+                            "' (known: width, height, margin)");
+    }
+  }
+  return o;
+}
+
 py::dict estimate(const py::object& network, const Camera& input, const py::handle& image_obj,
                   const py::handle& box, const py::object& projection, double threshold_deg,
-                  int width, int height, double margin, const std::string& anti_alias) {
+                  std::optional<int> width, std::optional<int> height, std::optional<double> margin,
+                  const std::string& anti_alias) {
   py::array image = as_array(image_obj);
   if (!image.dtype().is(py::dtype::of<std::uint8_t>()) || image.ndim() != 3 ||
       image.shape(2) != 3) {
@@ -84,21 +124,15 @@ py::dict estimate(const py::object& network, const Camera& input, const py::hand
   image = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(image);
   const ImageView<const std::uint8_t> view(static_cast<const std::uint8_t*>(image.data()),
                                            int(image.shape(1)), int(image.shape(0)), 3);
-  CropOptions crop;
-  crop.width = width;
-  crop.height = height;
-  crop.margin = margin;
+  CropOptions crop = network_crop_options(network);
+  if (width) crop.width = *width;
+  if (height) crop.height = *height;
+  if (margin) crop.margin = *margin;
   PersonOptions o;
   if (!std::isfinite(threshold_deg)) throw py::value_error("threshold_deg must be finite");
   o.rule = HybridRule::degrees(threshold_deg);
   if (!projection.is_none()) o.projection = projection_arg(projection);
-  if (anti_alias == "none") {
-    o.warp.anti_alias = AntiAlias::kNone;
-  } else if (anti_alias == "pyramid") {
-    o.warp.anti_alias = AntiAlias::kPyramid;
-  } else if (anti_alias != "supersample") {
-    throw py::value_error("anti_alias: expected 'none', 'supersample' or 'pyramid'");
-  }
+  o.warp.anti_alias = anti_alias_arg(anti_alias);
   PythonNetwork net(network, crop);
   const PersonEstimate e = estimate_person(net, input.d(), view, box_arg(box), o);
   py::dict d;
@@ -133,22 +167,39 @@ py::dict estimate(const py::object& network, const Camera& input, const py::hand
 }  // namespace
 
 void init_pipeline(py::module_& m) {
+  const CropOptions crop;
+  const PersonOptions person;
+  const std::string crop_default = std::to_string(crop.width) + " x " +
+                                   std::to_string(crop.height) + ", margin " +
+                                   std::string(py::str(py::float_(crop.margin)));
   m.def("estimate_person", &estimate, py::arg("network"), py::arg("camera"), py::arg("image"),
         py::arg("box"), py::kw_only(), py::arg("projection") = py::none(),
-        py::arg("threshold_deg") = 110.0, py::arg("width") = 256, py::arg("height") = 256,
-        py::arg("margin") = 0.0, py::arg("anti_alias") = "supersample",
-        R"(The per-person pipeline: projection (fixed, or the hybrid rule on the box's MBBA with
-threshold_deg), crop camera (width x height, margin), warp, network, absolute-pose solve.
+        py::arg("threshold_deg") = 110.0, py::arg("width") = py::none(),
+        py::arg("height") = py::none(), py::arg("margin") = py::none(),
+        py::arg("anti_alias") = anti_alias_name(person.warp.anti_alias),
+        (R"(The per-person pipeline: projection (fixed, or the hybrid rule on the box's MBBA with
+threshold_deg), crop camera (width x height, margin), warp, network, absolute-pose solve. The
+defaults are the C++ pipeline's (fishproj::estimate_person, PersonOptions).
 
 network: a callable taking the crop, an (height, width, 3) uint8 RGB array, and returning
 (uv_crop (J, 2) crop pixels with pixel centres at integers, offsets_mm (J, 3) metric 3D relative
 to any root in the crop camera's axes[, confidence (J,)[, presence]]) or a dict with those keys;
-it may run any runtime (cv2.dnn, onnxruntime, PyTorch). image: (H, W, 3) uint8 RGB seen by
-`camera`. Returns a dict: box, projection, mbba_deg, crop (a CropCamera), crop_image, uv_crop,
+it may run any runtime (cv2.dnn, onnxruntime, PyTorch). A network says the crop it needs, as a
+C++ network's crop_options() does, with an attribute crop_options: a mapping, or a callable
+returning one, with any of the keys 'width', 'height' (ints) and 'margin' (the room around the
+box: its side midpoints land at 1 / (1 + margin) of the way from the crop centre to the
+border); BlazePose's is {'width': 256, 'height': 256, 'margin': 0.25}. width, height and margin
+given here override the network's; what neither gives is )" +
+         crop_default + R"(. anti_alias: 'none', 'supersample'
+or 'pyramid' (the pyramid level of the crop's zoom: as accurate as supersampling on BlazePose's
+crops, at a seventh of the time). image: (H, W, 3) uint8 RGB seen by `camera`.
+Returns a dict: box, projection, mbba_deg, crop (a CropCamera), crop_image, uv_crop,
 offsets_mm, confidence, presence, joints_mm (J, 3, input camera frame), root_mm, residuals_mm,
 uv_input (J, 2 image pixels), uv_valid, times (ms per stage).
-Raises ValueError for a box outside the image or the lens, RuntimeError when the solve fails,
-and whatever the network raises.)");
+Raises ValueError for a box outside the image or the lens or a bad crop option, TypeError for a
+crop_options that is not a mapping of numbers, RuntimeError when the solve fails, and whatever
+the network raises.)")
+            .c_str());
 }
 
 }  // namespace fishproj::python

@@ -13,7 +13,7 @@ TEST_DATA = SOURCE_DIR / "tests" / "data"
 MV_2P4MP_195 = [593.55, 593.51, 959.5, 599.5, -0.172, 0.593]
 
 EXPECTED_FILES = {"test_cameras.py", "test_crops.py", "test_pose.py", "test_calib.py",
-                  "test_examples.py"}
+                  "test_pipeline.py", "test_examples.py"}
 
 
 def pytest_collection_finish(session):

@@ -73,24 +73,60 @@ def test_dask_study_on_local_cluster():
         assert 10 < mpjpe < 400 and 10 < a_mpjpe < 1000 and 0 <= pck <= 100 and n > 30
 
 
-def test_blazepose_example(tmp_path):
-    model = SOURCE_DIR / "models" / "blazepose_full.onnx"
+def example_program(name):
+    """The path of fishproj_<name>: from CMake (ctest), else in the build tree; None if absent."""
+    path = pathlib.Path(os.environ.get(f"FISHPROJ_{name.upper()}",
+                                       BINARY_DIR / "examples" / f"fishproj_{name}"))
+    return path if path.is_file() else None
+
+
+def test_blazepose_example_against_the_cpp_program(tmp_path):
+    """pose_blazepose.py on the README's sample, made here, finds the people fishproj_pose finds
+    on the same image with the same boxes."""
+    models = SOURCE_DIR / "models"
+    model = models / "blazepose_full.onnx"
     if not model.exists():
         pytest.skip("models/blazepose_full.onnx not made (bash scripts/setup_models.sh)")
-    image = SOURCE_DIR / "data" / "sample" / "basketball_ds.png"
-    if not image.exists():
-        import cv2  # a stand-in image: the pipeline runs on any picture
-        rng = np.random.default_rng(1)
-        image = tmp_path / "noise.png"
-        cv2.imwrite(str(image), rng.integers(0, 255, (1200, 1920, 3), dtype=np.uint8))
-    out = tmp_path / "poses.json"
-    r = run_script("pose_blazepose.py", "--image", image, "--model", model, "--out", out)
+    make_sample, pose = example_program("make_sample"), example_program("pose")
+    if make_sample is None or pose is None:
+        pytest.skip("fishproj_make_sample and fishproj_pose not built (FISHPROJ_BUILD_EXAMPLES)")
+    r = subprocess.run([str(make_sample), "--out", str(tmp_path / "sample")], capture_output=True,
+                       text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
-    people = json.loads(out.read_text())["people"]
-    assert len(people) == 2
-    for p in people:
+    image = tmp_path / "sample" / "basketball_ds.png"
+    sample = SOURCE_DIR / "examples" / "data" / "sample"
+    inputs = ["--image", image, "--camera", sample / "camera.json", "--boxes", sample / "boxes.json"]
+    r = run_script("pose_blazepose.py", *inputs, "--model", model, "--out", tmp_path / "py.json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    r = subprocess.run([str(pose), *map(str, inputs), "--model-dir", str(models), "--network",
+                        "full", "--out", str(tmp_path / "cpp.json")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    py = json.loads((tmp_path / "py.json").read_text())["people"]
+    cpp = json.loads((tmp_path / "cpp.json").read_text())["people"]
+    boxes = json.loads((sample / "boxes.json").read_text())
+    assert len(py) == len(cpp) == len(boxes) == 2
+    for p, c, box in zip(py, cpp, boxes):
+        assert p["box"] == c["box"] == box
+        assert p["projection"] == c["projection"]
+        # The same crop (the same geometry and warp, compiled into the module and into the
+        # program), the same ONNX model through the same OpenCV DNN library (cv2 wraps the
+        # library fishproj_pose links), the same solve. Measured: equal to the bit, with the
+        # program on 1 and on 2 OpenCV threads. The bounds leave room for the rounding of two
+        # separate builds only, far below what another crop gives (supersampled instead of the
+        # pyramid: joints a median 6 and 17 mm apart, pixels up to 2 and 4 px; margin 0: 152
+        # and 920 mm): 0.1 mm, 1e-3 px.
+        assert p["mbba_deg"] == pytest.approx(c["mbba_deg"], abs=1e-9)
+        assert p["presence"] == pytest.approx(c["presence"], abs=1e-4)
+        np.testing.assert_allclose(p["root_mm"], c["root_mm"], rtol=0, atol=0.1)
         joints = np.array(p["joints_mm"])
-        assert joints.shape == (33, 3) and np.isfinite(joints).all()
-        assert p["projection"] in ("PH", "DS")
+        assert joints.shape == (33, 3)
+        np.testing.assert_allclose(joints, [j["xyz_mm"] for j in c["joints"]], rtol=0, atol=0.1)
+        for q, j in zip(p["uv_image"], c["joints"]):
+            assert (q is None) == (j["uv"] is None)
+            if q is not None:
+                np.testing.assert_allclose(q, j["uv"], rtol=0, atol=1e-3)
+        # A person, not noise: BlazePose is sure of it, 1.5 to 3 m from the camera.
+        assert p["presence"] > 0.9 and 1500 < np.linalg.norm(p["root_mm"]) < 3000
     r = run_script("pose_blazepose.py", "--image", tmp_path / "missing.png", "--model", model)
     assert r.returncode == 1 and "not found" in r.stderr
