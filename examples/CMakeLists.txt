@@ -84,6 +84,13 @@ if(FISHPROJ_BUILD_TESTS)
   fishproj_pose_fails(box_outside_lens "cannot unproject"
                       --boxes ${_sample}/bad/boxes_outside_lens.json)
   fishproj_pose_fails(missing_model "bash scripts/setup_models.sh" --model-dir ${_out}/no_models)
+  # One image runs OpenCV's threads (the detector's and the network's) on every core by default,
+  # on --threads N where given.
+  add_test(NAME example.pose.image_threads
+           COMMAND sh -c "set -e; \"$0\" \"$@\" | grep -qx \"OpenCV threads: $(nproc)\"; \"$0\" \"$@\" --threads 1 | grep -qx 'OpenCV threads: 1'; echo threads ok"
+                   $<TARGET_FILE:fishproj_pose> ${_pose_args} --verbose)
+  set_tests_properties(example.pose.image_threads PROPERTIES DEPENDS example.make_sample
+                       PASS_REGULAR_EXPRESSION "threads ok")
   fishproj_pose_fails(layout_mismatch "output layout does not match"
                       --model ${PROJECT_SOURCE_DIR}/models/blazepose_lite.onnx
                       --joint-names ${_sample}/blazepose_joint_names.txt)

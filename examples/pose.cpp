@@ -303,7 +303,8 @@ int main(int argc, char** argv) {
       ->transform(CLI::CheckedTransformer(ex::anti_alias_names(), CLI::ignore_case))
       ->capture_default_str();
   app.add_flag("--verbose", verbose, "print the time of each stage per person");
-  app.add_option("--threads", threads, "streams: frames in parallel (0: all cores)")
+  app.add_option("--threads", threads,
+                 "streams: frames in parallel; --image: OpenCV's threads (0: all cores)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--max-frames", max_frames, "streams: at most this many frames (0: all)")
@@ -331,7 +332,10 @@ int main(int argc, char** argv) {
     if (!streaming && overlay_video_opt->count() > 0) {
       throw std::invalid_argument("--overlay-video is for --video and --images");
     }
-    cv::setNumThreads(1);  // the streams run frames in parallel; OpenCV's own threads would compete
+    // Streams run frames in parallel, where OpenCV's own threads would compete with them; one
+    // image runs the detector and the network on --threads of OpenCV's threads (0: all cores;
+    // OpenCV's -1 is its default, one per core).
+    cv::setNumThreads(streaming ? 1 : threads == 0 ? -1 : threads);
     // Camera.
     const auto calibrations = fishproj::io::read_calibration(camera_path);
     if (camera_index >= int(calibrations.size())) {
@@ -357,6 +361,7 @@ int main(int argc, char** argv) {
     if (!boxes_path.empty()) s.boxes = ex::read_boxes(boxes_path);
 
     if (!streaming) {
+      if (verbose) std::printf("OpenCV threads: %d\n", cv::getNumThreads());
       const cv::Mat bgr = cv::imread(image_path, cv::IMREAD_COLOR);
       if (bgr.empty()) throw std::invalid_argument("cannot read image '" + image_path + "'");
       const cv::Mat rgb = to_rgb(bgr, calib);
