@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <new>
 #include <stdexcept>
 #include <string>
@@ -128,24 +129,31 @@ constexpr std::size_t kHugeBlock = std::size_t(4) << 20;
 /// points) is below its threshold. A block from kHugeBlock on is aligned to 2 MiB, padded to
 /// whole huge pages (at most 2 MiB more) and advised for them where the system leaves that to
 /// madvise, as Debian's default does (a hint: where it is refused the block keeps 4 KiB pages).
-/// Smaller blocks are 64-byte aligned. A block freed and asked for again comes back from the
-/// allocator already mapped, as numpy's own arrays do.
+/// Smaller blocks are 64-byte aligned. The alignment is taken inside a plain malloc() of the
+/// block and its slack: glibc gives an aligned allocation this large its own mapping every
+/// time (the chunk it frees is smaller than the next request, so its mmap threshold never
+/// rises past it), which a plain one gets only until the first is freed; after that a freed
+/// block comes back already mapped, as numpy's arrays do.
 class Block {
  public:
-  explicit Block(std::size_t bytes) : align_(bytes >= kHugeBlock ? kHugePage : 64) {
-    bytes = std::max(align_, (bytes + align_ - 1) / align_ * align_);
-    data_ = static_cast<char*>(::operator new(bytes, std::align_val_t(align_)));
+  explicit Block(std::size_t bytes) {
+    const std::size_t align = bytes >= kHugeBlock ? kHugePage : 64;
+    bytes = std::max(align, (bytes + align - 1) / align * align);
+    raw_ = std::malloc(bytes + align);
+    if (!raw_) throw std::bad_alloc();
+    data_ = reinterpret_cast<char*>((reinterpret_cast<std::uintptr_t>(raw_) + align - 1) &
+                                    ~std::uintptr_t(align - 1));
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
-    if (align_ == kHugePage) madvise(data_, bytes, MADV_HUGEPAGE);
+    if (align == kHugePage) madvise(data_, bytes, MADV_HUGEPAGE);
 #endif
   }
-  ~Block() { ::operator delete(data_, std::align_val_t(align_)); }
+  ~Block() { std::free(raw_); }
   Block(const Block&) = delete;
   Block& operator=(const Block&) = delete;
   char* data() const { return data_; }
 
  private:
-  std::size_t align_;
+  void* raw_ = nullptr;
   char* data_ = nullptr;
 };
 
