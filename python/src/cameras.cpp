@@ -130,10 +130,10 @@ constexpr std::size_t kHugeBlock = std::size_t(4) << 20;
 /// whole huge pages (at most 2 MiB more) and advised for them where the system leaves that to
 /// madvise, as Debian's default does (a hint: where it is refused the block keeps 4 KiB pages).
 /// Smaller blocks are 64-byte aligned. The alignment is taken inside a plain malloc() of the
-/// block and its slack: glibc gives an aligned allocation this large its own mapping every
-/// time (the chunk it frees is smaller than the next request, so its mmap threshold never
-/// rises past it), which a plain one gets only until the first is freed; after that a freed
-/// block comes back already mapped, as numpy's arrays do.
+/// block and its slack: glibc maps an aligned allocation this large anew on every call until a
+/// larger block has been freed (the aligned chunk it frees is smaller than its next request, so
+/// its mmap threshold stays below that), a plain one only until the first is freed; after that
+/// a freed block comes back already mapped, as numpy's arrays do.
 class Block {
  public:
   explicit Block(std::size_t bytes) {

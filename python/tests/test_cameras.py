@@ -1,5 +1,9 @@
 """Cameras: project / unproject of numpy arrays against the models' formulas, masks, Jacobians,
 array layouts and the error paths."""
+import platform
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -318,3 +322,32 @@ def test_fresh_outputs_huge_page_blocks(rng):
     np.testing.assert_array_equal(valid, ref)
     small_uv, _ = cam.project(p[:1000])
     assert small_uv.ctypes.data % 64 == 0
+
+
+REUSE_CHECK = """
+import resource, sys
+import numpy as np
+import fishproj
+cam = fishproj.camera("ds", [593.55, 593.51, 959.5, 599.5, -0.172, 0.593])
+p = np.empty((1_000_000, 3))  # filled in place: no large temporary freed before the calls
+p[:] = [0.1, -0.2, 2.0]
+faults = []
+for _ in range(4):
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    r = cam.project(p)
+    faults.append(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+    del r
+print(faults)
+sys.exit(0 if sum(faults[2:]) < 9 else 1)
+"""
+
+
+@pytest.mark.skipif(platform.libc_ver()[0] != "glibc", reason="glibc's malloc reuse policy")
+def test_fresh_outputs_reuse_freed_memory():
+    # Results dropped in a loop: from the third call on, the freed block comes back already
+    # mapped (no page faults), as numpy's arrays do. A fresh interpreter, whose malloc has freed
+    # no large block yet: there a block of glibc's aligned_alloc was mapped anew on every call
+    # (17 MB here: about 10 huge-page faults per call, 4400 without huge pages).
+    r = subprocess.run([sys.executable, "-c", REUSE_CHECK], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
