@@ -314,7 +314,7 @@ int main(int argc, char** argv) {
                  ex::runtime_help() + " (--model and --detect onnx run in OpenCV DNN)")
       ->capture_default_str();
   app.add_option("--network-threads", network_threads,
-                 "threads of one network run (XNNPACK's pthreadpool, and OpenCV's own for --image)")
+                 "threads of one XNNPACK network run (its pthreadpool)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   auto* model_opt = app.add_option("--model", s.model_path, "a MeTRAbs-style ONNX model instead");
@@ -335,7 +335,8 @@ int main(int argc, char** argv) {
       ->transform(CLI::CheckedTransformer(ex::anti_alias_names(), CLI::ignore_case))
       ->capture_default_str();
   app.add_flag("--verbose", verbose, "print the time of each stage per person");
-  app.add_option("--threads", threads, "streams: frames in parallel (0: all cores)")
+  app.add_option("--threads", threads,
+                 "streams: frames in parallel; --image: OpenCV's threads (0: all cores)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--max-frames", max_frames, "streams: at most this many frames (0: all)")
@@ -375,8 +376,10 @@ int main(int argc, char** argv) {
     }
     s.runtime = ex::parse_runtime(runtime_name);
     s.network_threads = network_threads;
-    // The streams run frames in parallel; OpenCV's own threads would compete.
-    cv::setNumThreads(streaming ? 1 : network_threads);
+    // Streams run frames in parallel, where OpenCV's own threads would compete with them; one
+    // image runs the detector and the network on --threads of OpenCV's threads (0: all cores;
+    // OpenCV's -1 is its default, one per core).
+    cv::setNumThreads(streaming ? 1 : threads == 0 ? -1 : threads);
     // Camera.
     const auto calibrations = fishproj::io::read_calibration(camera_path);
     if (camera_index >= int(calibrations.size())) {
@@ -402,6 +405,7 @@ int main(int argc, char** argv) {
     if (!boxes_path.empty()) s.boxes = ex::read_boxes(boxes_path);
 
     if (!streaming) {
+      if (verbose) std::printf("OpenCV threads: %d\n", cv::getNumThreads());
       const cv::Mat bgr = cv::imread(image_path, cv::IMREAD_COLOR);
       if (bgr.empty()) throw std::invalid_argument("cannot read image '" + image_path + "'");
       const cv::Mat rgb = to_rgb(bgr, calib);

@@ -7,12 +7,13 @@ it) or OpenCV DNN (cv2.dnn) in Python.
     build/examples/fishproj_make_sample --out data/sample
     PYTHONPATH=build/python /usr/bin/python3 examples/python/pose_blazepose.py --out poses.json
 
-The network adapters are the functions `blazepose_xnnpack(model)` and `blazepose_opencv(net)`:
+The network adapters are the classes `BlazePoseXnnpack(model)` and `BlazePoseOpenCV(net)`:
 crop in (256x256 RGB uint8), 2D crop pixels and metric 3D offsets out, with BlazePose's
 conventions (docs/network.md): landmark x, y have the pixel edge at 0 (crop pixel = x - 0.5),
-world landmarks are metres from the hips' midpoint in the crop camera's axes; the box's longer
-side spans 1 / 1.25 of the crop (margin 0.25). Any other runtime (onnxruntime, PyTorch) only
-replaces that function. --runtime picks one (default: xnnpack where fishproj.xnnpack_available,
+world landmarks are metres from the hips' midpoint in the crop camera's axes. Their
+`crop_options` tell fishproj.estimate_person the crop BlazePose needs: 256x256, the box's longer
+side spanning 1 / 1.25 of it (margin 0.25). Any other runtime (onnxruntime, PyTorch) only
+replaces that class. --runtime picks one (default: xnnpack where fishproj.xnnpack_available,
 the faster, as fishproj_pose's default).
 """
 import argparse
@@ -38,20 +39,31 @@ def prediction(landmarks, presence, world):
     return uv, offsets, confidence, float(presence.reshape(-1)[0])
 
 
-def blazepose_opencv(net):
+class BlazePoseOpenCV:
     """A crop network for fishproj.estimate_person over a cv2.dnn BlazePose landmark model."""
-    def predict(crop):
+
+    # The crop BlazePose was trained on: square, the body within 1 / 1.25 of it.
+    crop_options = {"width": 256, "height": 256, "margin": 0.25}
+
+    def __init__(self, net):
+        self.net = net
+
+    def __call__(self, crop):
         blob = cv2.dnn.blobFromImage(crop, 1.0 / 255.0, swapRB=False, crop=False, ddepth=cv2.CV_32F)
-        net.setInput(blob, "input")
-        return prediction(*net.forward(["landmarks", "presence", "world_landmarks"]))
-    return predict
+        self.net.setInput(blob, "input")
+        return prediction(*self.net.forward(["landmarks", "presence", "world_landmarks"]))
 
 
-def blazepose_xnnpack(model):
+class BlazePoseXnnpack:
     """The same over a fishproj.XnnpackModel (NHWC: the crop goes in as it is)."""
-    def predict(crop):
-        return prediction(*model.run(crop, scale=1.0 / 255.0))
-    return predict
+
+    crop_options = BlazePoseOpenCV.crop_options
+
+    def __init__(self, model):
+        self.model = model
+
+    def __call__(self, crop):
+        return prediction(*self.model.run(crop, scale=1.0 / 255.0))
 
 
 def main(argv=None):
@@ -90,16 +102,15 @@ def main(argv=None):
             print(f"pose_blazepose.py: --runtime xnnpack: {fishproj.xnnpack_absent_reason}",
                   file=sys.stderr)
             return 1
-        network = blazepose_xnnpack(fishproj.XnnpackModel(
+        network = BlazePoseXnnpack(fishproj.XnnpackModel(
             args.model, ["landmarks", "presence", "world_landmarks"]))
     else:
-        network = blazepose_opencv(cv2.dnn.readNetFromONNX(args.model))
+        network = BlazePoseOpenCV(cv2.dnn.readNetFromONNX(args.model))
     projection = None if args.projection == "hybrid" else args.projection.upper()
     people = []
     for box in boxes:
         try:
-            e = fishproj.estimate_person(network, cam.camera, rgb, box, projection=projection,
-                                         margin=0.25)
+            e = fishproj.estimate_person(network, cam.camera, rgb, box, projection=projection)
         except (ValueError, RuntimeError) as err:
             print(f"box {box}: {err}")
             continue
