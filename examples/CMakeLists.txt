@@ -84,6 +84,15 @@ if(FISHPROJ_BUILD_TESTS)
   fishproj_pose_fails(box_outside_lens "cannot unproject"
                       --boxes ${_sample}/bad/boxes_outside_lens.json)
   fishproj_pose_fails(missing_model "bash scripts/setup_models.sh" --model-dir ${_out}/no_models)
+  # A box on nobody (black, beside the photo): the network's presence is below --min-presence,
+  # so it is listed under "skipped" with the reason, and the other person is written (status 0).
+  add_test(NAME example.pose.skips_nobody
+           COMMAND sh -c "\"$0\" \"$@\" && grep -q '\"reason\": \"presence 0.[0-4][0-9] is below the minimum 0.50\"' ${_out}/poses_nobody.json"
+                   $<TARGET_FILE:fishproj_pose> --image ${_out}/sample/basketball_ds.png
+                   --camera ${_sample}/camera.json --boxes ${_sample}/boxes_with_nobody.json
+                   --tilt 0 --out ${_out}/poses_nobody.json)
+  set_tests_properties(example.pose.skips_nobody PROPERTIES DEPENDS example.make_sample
+                       PASS_REGULAR_EXPRESSION "1 people ->")
   fishproj_pose_fails(layout_mismatch "output layout does not match"
                       --model ${PROJECT_SOURCE_DIR}/models/blazepose_lite.onnx
                       --joint-names ${_sample}/blazepose_joint_names.txt)
@@ -98,18 +107,26 @@ if(FISHPROJ_BUILD_TESTS)
   set(_stream ${_out}/stream)
   file(MAKE_DIRECTORY ${_stream})
   set(_camera ${PROJECT_SOURCE_DIR}/examples/data/sample/camera.json)
-  # The README's main command: BlazePose's detector through pinhole views finds both people.
+  # The README's main commands: BlazePose's detector through the panorama of the level sample
+  # (--tilt 0) and of the ceiling sample (--tilt 90) finds both people of each, with aligned
+  # crops.
   add_test(NAME example.pose.detect_blazepose
            COMMAND fishproj_pose --image ${_out}/sample/basketball_ds.png --camera ${_camera}
-                   --detect blazepose --views pinhole --out ${_out}/poses_blazepose.json)
+                   --detect blazepose --tilt 0 --out ${_out}/poses_blazepose.json)
   set_tests_properties(example.pose.detect_blazepose PROPERTIES DEPENDS example.make_sample
-                       PASS_REGULAR_EXPRESSION "2 people ->")
+                       PASS_REGULAR_EXPRESSION "person 1: [A-Z]+ crop .aligned.*2 people ->")
+  add_test(NAME example.pose.ceiling
+           COMMAND fishproj_pose --image ${_out}/sample/ceiling_ds.png
+                   --camera ${PROJECT_SOURCE_DIR}/examples/data/sample/ceiling_camera.json
+                   --detect blazepose --tilt 90 --out ${_out}/poses_ceiling.json)
+  set_tests_properties(example.pose.ceiling PROPERTIES DEPENDS example.make_sample
+                       PASS_REGULAR_EXPRESSION "person 1: [A-Z]+ crop .aligned.*2 people ->")
   add_test(NAME example.make_sample.video
            COMMAND fishproj_make_sample --video ${_stream}/vtest_ds.avi --frames 6)
   add_test(NAME example.pose.detect
            COMMAND sh -c "\"$0\" \"$@\" && grep -q '\"name\": \"hog\"' ${_out}/poses_detect.json"
                    $<TARGET_FILE:fishproj_pose> --image ${_out}/sample/basketball_ds.png
-                   --camera ${_camera} --detect hog --out ${_out}/poses_detect.json)
+                   --camera ${_camera} --detect hog --tilt 0 --out ${_out}/poses_detect.json)
   set_tests_properties(example.pose.detect PROPERTIES DEPENDS example.make_sample
                        PASS_REGULAR_EXPRESSION "person 0: [A-Z]+ crop.*score")
   add_test(NAME example.pose.stream_threads
@@ -149,4 +166,32 @@ if(FISHPROJ_BUILD_TESTS)
                              --boxes ${PROJECT_SOURCE_DIR}/examples/data/sample/boxes.json)
   fishproj_pose_stream_fails(no_input "give exactly one of --image, --video, --images"
                              --detect hog)
+  # The orientation and presence options' bad values.
+  foreach(_bad IN ITEMS "0,0,0:must not be zero" "1,nan,0:needs three finite numbers"
+                        "1,2:needs three finite numbers" "1,2,3,4:needs three finite numbers"
+                        "x,1,0:needs three finite numbers")
+    string(REPLACE ":" ";" _pair "${_bad}")
+    list(GET _pair 0 _value)
+    list(GET _pair 1 _message)
+    string(MAKE_C_IDENTIFIER "${_value}" _id)
+    fishproj_pose_stream_fails(bad_up_${_id} "--up ${_message}"
+                               --image ${_out}/sample/basketball_ds.png --detect hog --up ${_value})
+  endforeach()
+  fishproj_pose_stream_fails(up_and_tilt "give at most one of --up and --tilt"
+                             --image ${_out}/sample/basketball_ds.png --detect hog --up 0,-1,0
+                             --tilt 10)
+  fishproj_pose_stream_fails(bad_tilt "--tilt must be in .-90, 90."
+                             --image ${_out}/sample/basketball_ds.png --detect hog --tilt 95)
+  fishproj_pose_stream_fails(bad_min_presence "--min-presence must be in .0, 1."
+                             --image ${_out}/sample/basketball_ds.png --detect hog
+                             --min-presence 1.5)
+  fishproj_pose_stream_fails(negative_min_presence "--min-presence must be in .0, 1."
+                             --image ${_out}/sample/basketball_ds.png --detect hog
+                             --min-presence -0.1)
+  fishproj_pose_stream_fails(nan_min_presence "--min-presence must be in .0, 1."
+                             --image ${_out}/sample/basketball_ds.png --detect hog
+                             --min-presence nan)
+  fishproj_pose_stream_fails(bad_pinhole_fov "--pinhole-fov must be in .0, 170."
+                             --image ${_out}/sample/basketball_ds.png --detect hog
+                             --pinhole-fov 180)
 endif()

@@ -1,15 +1,25 @@
-// fishproj_make_sample: the sample fisheye image of fishproj_pose, made from opencv-doc's
-// basketball1.png (a pinhole photo of 60 degrees horizontal field of view, see
-// examples/common/sample.hpp) rotated about the camera centre into the mv_2p4mp_195 lens, with
-// its camera file and person boxes; with --video, the sample stream: opencv-doc's vtest.avi
-// (people walking, filmed from above) re-rendered into the same lens looking down at the scene;
-// and, with --experiment, the consistency experiment's table (Markdown) and the picture of the
-// five crops at the widest angle.
+// fishproj_make_sample: the sample fisheye images of fishproj_pose, made from opencv-doc's
+// photos (pinhole photos of 60 degrees horizontal field of view, see
+// examples/common/sample.hpp) rotated about the camera centre into fisheye lenses, with their
+// camera files and person boxes: basketball1.png in the mv_2p4mp_195 lens, level, and
+// basketball2.png in the mv_5p1mp_185 lens looking straight down from a ceiling; with --video,
+// the sample stream: opencv-doc's vtest.avi (people walking, filmed from above) re-rendered into
+// the first lens looking down at the scene; with --experiment, the consistency experiment's
+// table (Markdown) and the picture of the five crops at the widest angle; with --rolled, the
+// rolled consistency experiment's table (box and aligned crops, means over box jitters); with
+// --detection-study, the detection tables: per scene (the two samples and a ceiling camera
+// seeing 8 people), detector, view set and orientation, the views, the people found once, the
+// duplicates and the time, and the merging rules compared on the same detections.
 //
-//   fishproj_make_sample --out data/sample            # basketball_ds.png, camera.json, boxes.json
+//   fishproj_make_sample --out data/sample   # basketball_ds.png, camera.json, boxes.json,
+//                                            # ceiling_ds.png, ceiling_camera.json,
+//                                            ceiling_boxes.json
 //   fishproj_make_sample --video vtest_ds.avi --frames 40
 //   fishproj_make_sample --experiment --table t.md --picture crops.png [--network full]
+//   fishproj_make_sample --rolled --table rolled.md [--network full]
+//   fishproj_make_sample --detection-study --table detection.md
 #include <CLI/CLI.hpp>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,14 +27,18 @@
 #include <fishproj/interop/opencv.hpp>
 #include <fishproj/io/formats.hpp>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "blazepose_detector.hpp"
 #include "cli.hpp"
 #include "consistency.hpp"
 #include "crop_network.hpp"
@@ -58,25 +72,37 @@ void write_png(const std::string& path, const cv::Mat& rgb) {
   if (!cv::imwrite(path, bgr)) throw std::runtime_error("cannot write '" + path + "'");
 }
 
-void make_sample(const cv::Mat& rgb, const std::string& dir) {
-  std::filesystem::create_directories(dir);
-  const Eigen::Matrix3d R = sample::sample_rotation();
-  const auto fish = sample::render_fisheye(fishproj::interop::view<const std::uint8_t>(rgb), R);
-  write_png(dir + "/basketball_ds.png", fishproj::interop::to_mat(fish.view()));
+/// One sample: `photo` in `lens` under R, with its camera file and the boxes of `photo_boxes`
+/// (`name`.png, `prefix`camera.json, `prefix`boxes.json in `dir`).
+void write_sample(const cv::Mat& photo, const sample::Lens& lens, const Eigen::Matrix3d& R,
+                  const std::vector<fishproj::Box>& photo_boxes, const std::string& dir,
+                  const std::string& name, const std::string& prefix) {
+  const auto fish =
+      sample::render_into(fishproj::interop::view<const std::uint8_t>(photo), lens, R);
+  write_png(dir + "/" + name + ".png", fishproj::interop::to_mat(fish.view()));
   fishproj::io::CameraCalibration calib;
-  calib.camera = sample::fisheye_camera();
-  calib.width = sample::fisheye_size().x();
-  calib.height = sample::fisheye_size().y();
-  fishproj::io::write_calibration(dir + "/camera.json", {calib});
+  calib.camera = lens.camera;
+  calib.width = lens.size.x();
+  calib.height = lens.size.y();
+  fishproj::io::write_calibration(dir + "/" + prefix + "camera.json", {calib});
   nlohmann::json boxes = nlohmann::json::array();
-  for (const fishproj::Box& photo_box : {sample::full_view_box(), sample::close_up_box()}) {
-    const fishproj::Box b = sample::fisheye_box(photo_box, R);
+  for (const fishproj::Box& photo_box : photo_boxes) {
+    const fishproj::Box b = sample::fisheye_box_in(lens, photo_box, R);
     const auto r = [](double v) { return std::round(v * 10) / 10; };
     boxes.push_back({r(b.x), r(b.y), r(b.width), r(b.height)});
   }
-  std::ofstream(dir + "/boxes.json") << boxes.dump() << "\n";
-  std::printf("%s/basketball_ds.png, camera.json, boxes.json %s\n", dir.c_str(),
-              boxes.dump().c_str());
+  std::ofstream(dir + "/" + prefix + "boxes.json") << boxes.dump() << "\n";
+  std::printf("%s/%s.png, %scamera.json, %sboxes.json %s\n", dir.c_str(), name.c_str(),
+              prefix.c_str(), prefix.c_str(), boxes.dump().c_str());
+}
+
+void make_sample(const cv::Mat& rgb, const cv::Mat& ceiling_rgb, const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  write_sample(rgb, sample::lens_named(sample::kLensName), sample::sample_rotation(),
+               {sample::full_view_box(), sample::close_up_box()}, dir, "basketball_ds", "");
+  write_sample(ceiling_rgb, sample::ceiling_lens(), sample::ceiling_rotation(),
+               {sample::ceiling_left_box(), sample::ceiling_right_box()}, dir, "ceiling_ds",
+               "ceiling_");
 }
 
 /// Where Debian's opencv-doc installs the video (768x576, 10 frames/s, 795 frames).
@@ -218,6 +244,293 @@ void experiment(const cv::Mat& rgb, const std::string& model_dir, const std::str
   }
 }
 
+void rolled_experiment(const cv::Mat& rgb, const std::string& model_dir, const std::string& variant,
+                       fishproj::AntiAlias anti_alias, const std::string& table_path) {
+  namespace consistency = fishproj::examples::consistency;
+  fishproj::examples::BlazePoseNetwork net(model_dir, variant);
+  const fishproj::examples::BlazePoseDetector detector(model_dir + "/blazepose_detector.onnx");
+  const auto photo = fishproj::interop::view<const std::uint8_t>(rgb);
+  const fishproj::PersonEstimate ref = consistency::reference(net, photo);
+  // The detector on the photo: its best detection is the full-view person (checked).
+  const auto found = detector.detect(rgb);
+  if (found.empty() || fishproj::box_iou(found.front().box, sample::full_view_box()) < 0.5) {
+    throw std::runtime_error("the detector does not find the photo's full-view person");
+  }
+  const std::array<Eigen::Vector2d, 2> keypoints{found.front().keypoints[0],
+                                                 found.front().keypoints[1]};
+  const double scatter = consistency::photo_scatter(net, photo, ref);
+  std::printf(
+      "the network's scatter on the photo (PH crops of the jittered boxes against the "
+      "reference): %.1f mm MPJPE\n",
+      scatter);
+  fishproj::PersonOptions options;
+  options.warp.anti_alias = anti_alias;
+  std::string table =
+      "| angle | roll | projection | box, image up | box, world up | aligned |\n"
+      "|---|---|---|---:|---:|---:|\n";
+  std::map<std::string, std::array<double, 3>> means;
+  for (const double angle : {30.0, 60.0}) {
+    for (const double roll : {0.0, 90.0, 180.0, 270.0}) {
+      std::fprintf(stderr, "angle %.0f deg, roll %.0f deg\n", angle, roll);
+      const auto rows = consistency::run_rolled(net, photo, ref, keypoints, angle, roll, options);
+      for (std::size_t i = 0; i < rows.size(); i += 3) {
+        // Each crop's mean MPJPE over the jitters, with its own scatter under them.
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "| %.0f°%s | %.0f° | %s | %.1f (%.1f) | %.1f (%.1f) | %.1f (%.1f) |\n", angle,
+                      rows[i].cut ? " (cut)" : "", roll,
+                      std::string(fishproj::short_name(rows[i].projection)).c_str(), rows[i].mpjpe,
+                      rows[i].scatter, rows[i + 1].mpjpe, rows[i + 1].scatter, rows[i + 2].mpjpe,
+                      rows[i + 2].scatter);
+        table += line;
+        auto& m = means[std::string(fishproj::short_name(rows[i].projection))];
+        for (std::size_t k = 0; k < 3; ++k) m[k] += rows[i + k].mpjpe / 8;
+      }
+    }
+  }
+  table += "\n| projection | box, image up | box, world up | aligned |\n|---|---:|---:|---:|\n";
+  for (const fishproj::Projection p : fishproj::kProjections) {
+    const auto& m = means[std::string(fishproj::short_name(p))];
+    char line[128];
+    std::snprintf(line, sizeof line, "| %s (mean of 8) | %.1f | %.1f | %.1f |\n",
+                  std::string(fishproj::short_name(p)).c_str(), m[0], m[1], m[2]);
+    table += line;
+  }
+  std::printf("%s", table.c_str());
+  if (!table_path.empty()) std::ofstream(table_path) << table;
+}
+
+/// One scene of the detection study: a fisheye image, its lens, the world's up and the true
+/// boxes of its people.
+struct StudyScene {
+  std::string name;
+  sample::Lens lens;
+  cv::Mat rgb;
+  Eigen::Vector3d up;
+  std::vector<fishproj::Box> truth;
+};
+
+/// The person of `truth` whose box centre's ray lies nearest `box`'s, within 12 deg; -1 for
+/// none (a box on nobody).
+int person_of(const StudyScene& scene, const fishproj::Box& box) {
+  Eigen::Vector3d c;
+  if (!scene.lens.camera.unproject(box.center(), c)) return -1;
+  int best = -1;
+  double nearest = 12 * EIGEN_PI / 180;
+  for (std::size_t k = 0; k < scene.truth.size(); ++k) {
+    Eigen::Vector3d t;
+    if (!scene.lens.camera.unproject(scene.truth[k].center(), t)) continue;
+    const double a = fishproj::angle_between(c, t);
+    if (a < nearest) {
+      nearest = a;
+      best = int(k);
+    }
+  }
+  return best;
+}
+
+struct Count {
+  int found = 0, duplicates = 0, others = 0, lost = 0;
+};
+
+/// The people found once, the extra detections of one, the detections of nobody, and the
+/// people some raw detection found that merging lost (merged into another person).
+Count count(const StudyScene& scene, const std::vector<fishproj::examples::Detection>& raw,
+            const std::vector<std::size_t>& kept) {
+  std::vector<int> per(scene.truth.size(), 0), seen(scene.truth.size(), 0);
+  Count c;
+  for (const auto& d : raw) {
+    const int k = person_of(scene, d.box);
+    if (k >= 0) seen[std::size_t(k)] = 1;
+  }
+  for (const std::size_t i : kept) {
+    const int k = person_of(scene, raw[i].box);
+    if (k < 0) {
+      ++c.others;
+    } else {
+      ++per[std::size_t(k)];
+    }
+  }
+  for (std::size_t k = 0; k < per.size(); ++k) {
+    c.found += per[k] > 0;
+    c.duplicates += std::max(0, per[k] - 1);
+    c.lost += seen[k] && !per[k];
+  }
+  return c;
+}
+
+void detection_study(const cv::Mat& rgb, const cv::Mat& ceiling_rgb, const std::string& model_dir,
+                     const std::string& table_path) {
+  namespace ex = fishproj::examples;
+  const auto photo = fishproj::interop::view<const std::uint8_t>(rgb);
+  std::vector<StudyScene> scenes;
+  const auto mat = [](const fishproj::Image<std::uint8_t>& img) {
+    return fishproj::interop::to_mat(img.view()).clone();
+  };
+  {
+    const sample::Lens lens = sample::lens_named(sample::kLensName);
+    const Eigen::Matrix3d R = sample::sample_rotation();
+    scenes.push_back({"level sample (2 people)",
+                      lens,
+                      mat(sample::render_into(photo, lens, R)),
+                      Eigen::Vector3d(0, -1, 0),
+                      {sample::fisheye_box_in(lens, sample::full_view_box(), R, false),
+                       sample::fisheye_box_in(lens, sample::close_up_box(), R, false)}});
+  }
+  {
+    const sample::Lens lens = sample::ceiling_lens();
+    const Eigen::Matrix3d R = sample::ceiling_rotation();
+    scenes.push_back({"ceiling sample (2 people)",
+                      lens,
+                      mat(sample::render_into(
+                          fishproj::interop::view<const std::uint8_t>(ceiling_rgb), lens, R)),
+                      sample::ceiling_up(),
+                      {sample::fisheye_box_in(lens, sample::ceiling_left_box(), R, false),
+                       sample::fisheye_box_in(lens, sample::ceiling_right_box(), R, false)}});
+  }
+  {
+    const sample::Lens lens = sample::ceiling_lens();
+    const auto rotations = sample::ceiling_ring(8, 45);
+    StudyScene s{"ceiling, 8 people at 8 rolls",
+                 lens,
+                 mat(sample::render_people(photo, lens, rotations)),
+                 sample::ceiling_up(),
+                 {}};
+    for (const auto& R : rotations) {
+      s.truth.push_back(sample::fisheye_box_in(lens, sample::full_view_box(), R));
+    }
+    scenes.push_back(s);
+  }
+  const ex::BlazePoseDetector blazepose(model_dir + "/blazepose_detector.onnx");
+  const ex::HogDetector hog;
+  struct Merge {
+    const char* name;
+    fishproj::MergeOptions options;
+  };
+  std::vector<Merge> merges;
+  for (const double t : {0.3, 0.5, 0.7}) {
+    fishproj::MergeOptions o;
+    o.rule = fishproj::MergeRule::kSmallerBoxOverlap;
+    o.min_overlap = t;
+    merges.push_back({t == 0.3   ? "boxes, IoS > 0.3"
+                      : t == 0.5 ? "boxes, IoS > 0.5"
+                                 : "boxes, IoS > 0.7",
+                      o});
+  }
+  for (const double share : {0.25, 0.5, 1.0}) {
+    fishproj::MergeOptions o;
+    o.rule = fishproj::MergeRule::kKeypointRays;
+    o.max_center_share = share;
+    o.max_radius_ratio = 2.0;
+    merges.push_back({share == 0.25  ? "rays, 0.25 r, ratio 2"
+                      : share == 0.5 ? "rays, 0.5 r, ratio 2"
+                                     : "rays, 1 r, ratio 2",
+                      o});
+  }
+  {
+    fishproj::MergeOptions o;
+    o.rule = fishproj::MergeRule::kKeypointRays;
+    merges.push_back({"rays, 0.5 r, ratio 1.5", o});
+  }
+  std::vector<Count> merge_totals(merges.size() + 1);
+  std::string table =
+      "| scene | detector | views | up | views | people found | duplicates | others | "
+      "time |\n|---|---|---|---|---:|---:|---:|---:|---:|\n";
+  fishproj::WarpOptions warp;
+  warp.anti_alias = fishproj::AntiAlias::kSupersample;
+  for (const StudyScene& scene : scenes) {
+    for (const bool use_hog : {false, true}) {
+      const ex::Detector& detector = use_hog ? static_cast<const ex::Detector&>(hog) : blazepose;
+      for (const auto& [set_name, set, fov] :
+           {std::tuple{"panorama", ex::DetectViews::kPanorama, 90.0},
+            std::tuple{"pinhole 90°", ex::DetectViews::kPinhole, 90.0},
+            std::tuple{"pinhole 120°", ex::DetectViews::kPinhole, 120.0}}) {
+        for (const bool known : {true, false}) {
+          ex::DetectOptions o;
+          o.views = set;
+          o.view.pinhole_fov_deg = fov;
+          if (known) {
+            o.view.up = scene.up;
+          } else {
+            o.view.rolls_deg = ex::search_rolls(detector);
+          }
+          // HOG with 12 rolls through pinhole views: hundreds of views; left out.
+          if (use_hog && !known && set == ex::DetectViews::kPinhole) continue;
+          std::fprintf(stderr, "%s, %s, %s, up %s\n", scene.name.c_str(), detector.name().c_str(),
+                       set_name, known ? "known" : "unknown");
+          const auto start = std::chrono::steady_clock::now();
+          const auto views = ex::detection_views(scene.lens.camera, scene.lens.size, o);
+          const double layout_ms =
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                  .count();
+          // The raw detections of every view, mapped back (what detect_fisheye() merges).
+          const auto t0 = std::chrono::steady_clock::now();
+          std::vector<ex::Detection> raw =
+              ex::detect_in_views(detector, scene.rgb, scene.lens.camera, views, o);
+          const double detect_ms =
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                  .count();
+          std::vector<fishproj::MergeCandidate> candidates;
+          for (ex::Detection& d : raw) {
+            if (d.keypoints.size() >= 2) {
+              d.roi =
+                  fishproj::roi_from_keypoints(scene.lens.camera, d.keypoints[0], d.keypoints[1]);
+            }
+            candidates.push_back({d.box, d.score, d.roi});
+          }
+          for (std::size_t m = 0; m <= merges.size(); ++m) {
+            std::vector<std::size_t> kept;
+            if (m < merges.size()) {
+              kept = fishproj::merge_people(candidates, merges[m].options);
+            } else {
+              // The former greedy IoU > 0.5, by falling score.
+              std::vector<std::size_t> order(raw.size());
+              std::iota(order.begin(), order.end(), std::size_t(0));
+              std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+                return raw[a].score > raw[b].score;
+              });
+              for (const std::size_t i : order) {
+                if (std::none_of(kept.begin(), kept.end(), [&](std::size_t k) {
+                      return fishproj::box_iou(raw[k].box, raw[i].box) > 0.5;
+                    })) {
+                  kept.push_back(i);
+                }
+              }
+            }
+            const Count c = count(scene, raw, kept);
+            merge_totals[m].found += c.found;
+            merge_totals[m].duplicates += c.duplicates;
+            merge_totals[m].others += c.others;
+            merge_totals[m].lost += c.lost;
+            if (m == 1) {  // the default
+              char line[320];
+              std::snprintf(
+                  line, sizeof line, "| %s | %s | %s | %s | %zu | %d of %zu | %d | %d | %.1f s |\n",
+                  scene.name.c_str(), detector.name().c_str(), set_name,
+                  known ? "known" : (use_hog ? "12 rolls" : "not known"), views.size(), c.found,
+                  scene.truth.size(), c.duplicates, c.others, (layout_ms + detect_ms) / 1000);
+              table += line;
+            }
+          }
+        }
+      }
+    }
+  }
+  table +=
+      "\n| merging | people found | duplicates | people merged into another | others |\n"
+      "|---|---:|---:|---:|---:|\n";
+  for (std::size_t m = 0; m <= merges.size(); ++m) {
+    char line[256];
+    std::snprintf(line, sizeof line, "| %s | %d | %d | %d | %d |\n",
+                  m < merges.size() ? merges[m].name : "boxes, IoU > 0.5 (the former rule)",
+                  merge_totals[m].found, merge_totals[m].duplicates, merge_totals[m].lost,
+                  merge_totals[m].others);
+    table += line;
+  }
+  std::printf("%s", table.c_str());
+  if (!table_path.empty()) std::ofstream(table_path) << table;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -227,10 +540,16 @@ int main(int argc, char** argv) {
   std::string video_in = kVideoPath, video_out;
   int frames = 40;
   double tilt_deg = 20, pan_deg = 40;
-  bool run_experiment = false;
+  bool run_experiment = false, run_rolled = false, run_detection = false;
+  std::string ceiling_photo_path = sample::kCeilingPhotoPath;
   app.add_option("--photo", photo_path, "the photo")->capture_default_str();
+  app.add_option("--ceiling-photo", ceiling_photo_path, "the ceiling sample's photo")
+      ->capture_default_str();
   app.add_option("--out", out_dir, "folder of the sample")->capture_default_str();
   app.add_flag("--experiment", run_experiment, "run the consistency experiment instead");
+  app.add_flag("--rolled", run_rolled, "run the rolled consistency experiment instead");
+  app.add_flag("--detection-study", run_detection,
+               "measure the view sets and the merging rules instead");
   app.add_option("--table", table, "experiment: Markdown table to write");
   app.add_option("--picture", picture, "experiment: PNG of the crops at the widest angle");
   app.add_option("--model-dir", model_dir, "folder of the BlazePose models")->capture_default_str();
@@ -263,8 +582,12 @@ int main(int argc, char** argv) {
     const cv::Mat rgb = read_photo(photo_path);
     if (run_experiment) {
       experiment(rgb, model_dir, network, anti_alias, table, picture);
+    } else if (run_rolled) {
+      rolled_experiment(rgb, model_dir, network, anti_alias, table);
+    } else if (run_detection) {
+      detection_study(rgb, read_photo(ceiling_photo_path), model_dir, table);
     } else {
-      make_sample(rgb, out_dir);
+      make_sample(rgb, read_photo(ceiling_photo_path), out_dir);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fishproj_make_sample: %s\n", e.what());

@@ -4,19 +4,23 @@
 // given.
 //
 //   fishproj_pose (--image FILE | --video FILE | --images DIR) --camera FILE
-//                 (--detect hog|blazepose|onnx:FILE [--views panorama|pinhole|raw]
-//                  [--view-resolution PX_PER_RAD] [--tilt DEG] | --boxes FILE)
+//                 (--detect hog|blazepose|onnx:FILE [--views auto|panorama|pinhole|raw]
+//                  [--view-resolution PX_PER_RAD] | --boxes FILE)
+//                 [--up X,Y,Z | --tilt DEG] [--min-presence P]
 //                 --out poses.json|poses.jsonl
 //                 [--projection ph|ef|ds|cc|ec|hybrid] [--threshold DEG]
 //                 [--network lite|full|heavy] [--model FILE --joint-names FILE]
 //                 [--overlay overlay.png] [--crops DIR] [--verbose]
 //                 [--threads N] [--max-frames N] [--fps F] [--overlay-video out.mp4]
 //
-// Per box: the projection (the hybrid rule on the box's MBBA by default), the crop camera, the
-// warp, the network, the 2D joints unprojected through the crop camera, the absolute-pose solve,
-// the pose rotated into the input camera's frame. See fishproj/pose/pipeline.hpp and
-// examples/common/crop_network.hpp for the conventions; examples/common/detector.hpp for the
-// detection and examples/common/stream.hpp for the streams.
+// Per person: the projection (the hybrid rule on the box's MBBA by default), the crop camera
+// (aligned to the detector's keypoints where it gives them, else the box's with the world's up
+// where it is known), the warp, the network, the 2D joints unprojected through the crop camera,
+// the absolute-pose solve, the pose rotated into the input camera's frame. A person whose crop
+// cannot be made, whose network run or solve fails, or whose pose's presence is below
+// --min-presence is listed under "skipped" with the reason; the others go on. See
+// fishproj/pose/pipeline.hpp and examples/common/crop_network.hpp for the conventions;
+// examples/common/detector.hpp for the detection and examples/common/stream.hpp for the streams.
 //
 // --image writes one JSON document; --video and --images one JSON line per frame, in frame
 // order, each the shape of the image's document plus "frame" (from 0) and "time_s", or, for a
@@ -91,24 +95,30 @@ struct Settings {
   int model_size = 256;
   double model_margin = 0.1;
   std::vector<fishproj::Box> boxes;  ///< given boxes, where there is no detector
-  ex::DetectOptions detect;
-  fishproj::PersonOptions person;
-  Eigen::Vector3d up = Eigen::Vector3d(0, -1, 0);  ///< the crops' up, input camera frame
+  ex::DetectOptions detect;          ///< its view.up: the world's up where it is known
+  fishproj::PeopleOptions people;
+  Eigen::Vector3d up = Eigen::Vector3d(0, -1, 0);  ///< the box crops' up, input camera frame
 };
 
 /// One frame's people: each with the detector's score (NaN for a given box).
 struct FrameOutput {
   std::vector<fishproj::PersonEstimate> people;
   std::vector<double> scores;
-  std::vector<std::string> skipped;  ///< detected boxes the pose stage could not take, and why
+  std::vector<fishproj::SkippedPerson> skipped;  ///< the people left out, and why
+  std::vector<double> skipped_scores;
 };
 
 /// The network and the detector of one thread (cv::dnn::Net is not thread-safe).
 class Worker {
  public:
-  explicit Worker(const Settings& s) : settings_(s) {
+  explicit Worker(const Settings& s) : settings_(s), detect_(s.detect) {
     using Network = std::variant<ex::BlazePoseNetwork, ex::OnnxPoseNetwork>;
-    if (!s.detect_spec.empty()) detector_ = ex::make_detector(s.detect_spec, s.model_dir);
+    if (!s.detect_spec.empty()) {
+      detector_ = ex::make_detector(s.detect_spec, s.model_dir);
+      // Where up is not known, the views come at enough rolls for the detector to find a person
+      // at any roll in the image (one for BlazePose's, which finds them at any roll).
+      if (!detect_.view.up) detect_.view.rolls_deg = ex::search_rolls(*detector_);
+    }
     if (!s.model_path.empty() && s.joint_names_path.empty()) {
       throw std::invalid_argument("--model needs --joint-names");
     }
@@ -125,19 +135,25 @@ class Worker {
   }
 
   const std::string& network_label() const { return label_; }
+  const ex::DetectOptions& detect_options() const { return detect_; }
   const std::vector<std::string>& joint_names() const { return names_; }
   std::string detector_name() const { return detector_ ? detector_->name() : std::string(); }
 
-  /// The people in `rgb` (the camera's size, checked by the caller).
+  /// The people in `rgb` (the camera's size, checked by the caller). A given box that no crop
+  /// can be made of is an error of the boxes file (std::invalid_argument); everything else that
+  /// fails for one person skips that person.
   FrameOutput run(const cv::Mat& rgb, const fishproj::AnyCamera<double>& camera, bool verbose) {
     std::vector<ex::Detection> detections;
     if (detector_) {
       const auto start = std::chrono::steady_clock::now();
-      detections = ex::detect_fisheye(*detector_, rgb, camera, settings_.detect);
+      if (!views_) {  // made once per worker: the layout tests the sensor's rim around each centre
+        views_ = ex::detection_views(camera, Eigen::Vector2i(rgb.cols, rgb.rows), detect_);
+      }
+      detections = ex::detect_fisheye(*detector_, rgb, camera, *views_, detect_);
       if (verbose) {
         std::printf(
-            "detection: %s on the %s, %zu boxes, %.1f ms\n", detector_->name().c_str(),
-            std::string(ex::to_string(settings_.detect.views)).c_str(), detections.size(),
+            "detection: %s on the %s (%zu views), %zu people, %.1f ms\n", detector_->name().c_str(),
+            std::string(ex::to_string(detect_.views)).c_str(), views_->size(), detections.size(),
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
                 .count());
       }
@@ -146,36 +162,38 @@ class Worker {
         detections.push_back({b, std::nan(""), {}});
       }
     }
+    std::vector<fishproj::PersonRegion> regions;
+    for (const ex::Detection& d : detections) regions.push_back({d.box, d.roi});
     const auto view = fishproj::interop::view<const std::uint8_t>(rgb);
-    FrameOutput out;
+    fishproj::PeopleEstimate people;
     std::visit(
         [&](auto& net) {
           UprightNetwork upright(net, settings_.up);
-          for (std::size_t i = 0; i < detections.size(); ++i) {
-            const fishproj::Box& box = detections[i].box;
-            try {
-              out.people.push_back(
-                  fishproj::estimate_person(upright, camera, view, box, settings_.person));
-              out.scores.push_back(detections[i].score);
-            } catch (const std::invalid_argument& e) {
-              const std::string what =
-                  "box " + std::to_string(i) + " " + ex::box_text(box) + ": " + e.what();
-              if (!detector_) throw std::invalid_argument(what);
-              out.skipped.push_back(what);  // a detection the crop cannot be made of
-              continue;
-            }
-            const auto& p = out.people.back();
-            if (verbose) {
-              std::printf(
-                  "person %zu: %s, MBBA %.1f deg, crop camera %.3f ms, warp %.3f ms, network "
-                  "%.3f ms, solve %.3f ms\n",
-                  out.people.size() - 1, std::string(fishproj::short_name(p.projection)).c_str(),
-                  p.mbba_rad * 180 / double(EIGEN_PI), p.times.crop_camera_ms, p.times.warp_ms,
-                  p.times.network_ms, p.times.solve_ms);
-            }
-          }
+          people = fishproj::estimate_people(upright, camera, view, regions, settings_.people);
         },
         *network_);
+    FrameOutput out;
+    for (const fishproj::SkippedPerson& k : people.skipped) {
+      if (!detector_ && k.bad_region) {
+        throw std::invalid_argument("box " + std::to_string(k.index) + " " + ex::box_text(k.box) +
+                                    ": " + k.reason);
+      }
+      out.skipped.push_back(k);
+      out.skipped_scores.push_back(detections[k.index].score);
+    }
+    for (std::size_t i = 0; i < people.people.size(); ++i) {
+      const auto& p = people.people[i];
+      out.people.push_back(p);
+      out.scores.push_back(detections[people.indices[i]].score);
+      if (verbose) {
+        std::printf(
+            "person %zu: %s, MBBA %.1f deg, crop camera %.3f ms, warp %.3f ms, network "
+            "%.3f ms, solve %.3f ms\n",
+            i, std::string(fishproj::short_name(p.projection)).c_str(),
+            p.mbba_rad * 180 / double(EIGEN_PI), p.times.crop_camera_ms, p.times.warp_ms,
+            p.times.network_ms, p.times.solve_ms);
+      }
+    }
     return out;
   }
 
@@ -183,6 +201,8 @@ class Worker {
   Settings settings_;
   std::unique_ptr<std::variant<ex::BlazePoseNetwork, ex::OnnxPoseNetwork>> network_;
   std::unique_ptr<ex::Detector> detector_;
+  ex::DetectOptions detect_;  ///< settings_.detect with the rolls of this detector
+  std::optional<std::vector<fishproj::CropCamera<double>>> views_;
   std::string label_;
   std::vector<std::string> names_;
 };
@@ -195,15 +215,34 @@ nlohmann::json frame_json(const std::string& source, const fishproj::io::CameraC
   if (settings.detect_spec.empty()) {
     doc["detector"] = nullptr;  // the boxes were given
   } else {
+    const ex::DetectOptions& d = worker.detect_options();
     doc["detector"] = {{"name", worker.detector_name()},
                        {"spec", settings.detect_spec},
-                       {"views", std::string(ex::to_string(settings.detect.views))}};
+                       {"views", std::string(ex::to_string(d.views))},
+                       {"rolls_deg", d.view.up ? std::vector<double>{} : d.view.rolls_deg}};
   }
+  const auto score = [](double s) {
+    return std::isfinite(s) ? nlohmann::json(s) : nlohmann::json(nullptr);
+  };
   for (std::size_t i = 0; i < f.people.size(); ++i) {
-    const double s = f.scores[i];
-    doc["people"][i]["score"] = std::isfinite(s) ? nlohmann::json(s) : nlohmann::json(nullptr);
+    doc["people"][i]["score"] = score(f.scores[i]);
+    doc["people"][i]["crop"] = f.people[i].roi ? "aligned" : "box";
   }
-  if (!f.skipped.empty()) doc["skipped"] = f.skipped;
+  if (settings.detect.view.up) {
+    const Eigen::Vector3d& up = *settings.detect.view.up;
+    doc["up"] = {up.x(), up.y(), up.z()};
+  } else {
+    doc["up"] = nullptr;  // not known
+  }
+  if (!f.skipped.empty()) {
+    doc["skipped"] = nlohmann::json::array();
+    for (std::size_t i = 0; i < f.skipped.size(); ++i) {
+      const fishproj::Box& b = f.skipped[i].box;
+      doc["skipped"].push_back({{"box", {b.x, b.y, b.width, b.height}},
+                                {"score", score(f.skipped_scores[i])},
+                                {"reason", f.skipped[i].reason}});
+    }
+  }
   return doc;
 }
 
@@ -242,11 +281,13 @@ int main(int argc, char** argv) {
   app.option_defaults()->multi_option_policy(CLI::MultiOptionPolicy::TakeLast);
   std::string image_path, video_path, images_dir, camera_path, boxes_path, out_path;
   std::string projection_name = "hybrid", overlay_path, crops_dir, overlay_video_path;
-  std::string views_name = "panorama";
+  std::string views_name = "auto";
   Settings s;
   s.network_name = "full";
   s.model_dir = FISHPROJ_MODEL_DIR;
   double threshold_deg = 110.0, view_resolution = 0, tilt_deg = 0, images_fps = 10;
+  double min_presence = fishproj::PeopleOptions().min_presence;
+  std::string up_text;
   int camera_index = 0, threads = 0;
   std::size_t max_frames = 0;
   bool verbose = false;
@@ -262,17 +303,28 @@ int main(int argc, char** argv) {
   auto* boxes_opt = app.add_option("--boxes", boxes_path, "JSON list of [x, y, w, h] person boxes");
   auto* detect_opt = app.add_option("--detect", s.detect_spec,
                                     std::string("find the people: ") + ex::detector_specs());
-  app.add_option("--views", views_name, "where --detect looks: panorama, pinhole or raw")
-      ->check(CLI::IsMember({"panorama", "pinhole", "raw"}))
+  app.add_option("--views", views_name,
+                 "where --detect looks: panorama, pinhole, raw, or auto (panorama where the "
+                 "world's up is known, pinhole where it is not)")
+      ->check(CLI::IsMember({"auto", "panorama", "pinhole", "raw"}))
+      ->capture_default_str();
+  double pinhole_fov = fishproj::ViewOptions().pinhole_fov_deg;
+  app.add_option("--pinhole-fov", pinhole_fov, "the pinhole views' field of view, degrees")
       ->capture_default_str();
   app.add_option("--view-resolution", view_resolution,
                  "the views' pixels per radian (0: the lens's own on its axis)")
       ->check(ex::finite_non_negative())
       ->capture_default_str();
-  app.add_option("--tilt", tilt_deg,
-                 "the camera's optical axis this many degrees below the horizon: the views and "
-                 "the crops are levelled by it")
-      ->check(CLI::Range(-89.0, 89.0))
+  auto* up_opt = app.add_option(
+      "--up", up_text,
+      "the world's up direction in the camera's frame (x right, y down, z forward), X,Y,Z: the "
+      "views are levelled by it and the box crops keep it up (default: not known)");
+  auto* tilt_opt = app.add_option(
+      "--tilt", tilt_deg,
+      "shorthand for --up: the camera's optical axis this many degrees below the horizon, "
+      "-90 (looking straight up) to 90 (straight down), without roll");
+  app.add_option("--min-presence", min_presence,
+                 "poses whose presence score is below this, in [0, 1], are skipped")
       ->capture_default_str();
   app.add_option("--out", out_path, "poses JSON to write (JSON lines for --video, --images)")
       ->required();
@@ -341,19 +393,40 @@ int main(int argc, char** argv) {
     const fishproj::io::CameraCalibration& calib = calibrations[std::size_t(camera_index)];
     const fishproj::AnyCamera<double>& camera = calib.camera;
     // Options.
-    s.person.rule = fishproj::HybridRule::degrees(threshold_deg);
-    s.person.warp.anti_alias = anti_alias;
+    fishproj::PersonOptions& person = s.people.person;
+    person.rule = fishproj::HybridRule::degrees(threshold_deg);
+    person.warp.anti_alias = anti_alias;
     std::string upper = projection_name;
     std::transform(upper.begin(), upper.end(), upper.begin(),
                    [](unsigned char c) { return char(std::toupper(c)); });
-    if (upper != "HYBRID") s.person.projection = fishproj::parse_projection(upper);
-    s.detect.views = ex::parse_detect_views(views_name);
+    if (upper != "HYBRID") person.projection = fishproj::parse_projection(upper);
+    if (!(min_presence >= 0 && min_presence <= 1)) {
+      throw std::invalid_argument("--min-presence must be in [0, 1], not " +
+                                  std::to_string(min_presence));
+    }
+    s.people.min_presence = min_presence;
     s.detect.view.pixels_per_radian = view_resolution;
-    const double t = tilt_deg * double(EIGEN_PI) / 180;
-    // The camera's axis in the level frame (y down) is (0, sin t, cos t).
-    s.detect.view.R_level_cam =
-        fishproj::look_at(Eigen::Vector3d(0, std::sin(t), std::cos(t))).transpose();
-    s.up = s.detect.view.R_level_cam.transpose() * Eigen::Vector3d(0, -1, 0);
+    if (!(pinhole_fov > 0 && pinhole_fov <= 170)) {
+      throw std::invalid_argument("--pinhole-fov must be in (0, 170] degrees, not " +
+                                  std::to_string(pinhole_fov));
+    }
+    s.detect.view.pinhole_fov_deg = pinhole_fov;
+    if (up_opt->count() > 0 && tilt_opt->count() > 0) {
+      throw std::invalid_argument("give at most one of --up and --tilt");
+    }
+    if (up_opt->count() > 0) s.detect.view.up = ex::parse_up(up_text);
+    if (tilt_opt->count() > 0) {
+      if (!(tilt_deg >= -90 && tilt_deg <= 90)) {
+        throw std::invalid_argument("--tilt must be in [-90, 90] degrees, not " +
+                                    std::to_string(tilt_deg));
+      }
+      s.detect.view.up = fishproj::up_for_tilt(tilt_deg * double(EIGEN_PI) / 180);
+    }
+    if (s.detect.view.up) s.up = s.detect.view.up->normalized();
+    // A panorama is level where the world's up is known; where it is not, pinhole views hold a
+    // person at any roll as well as at any other (measured, README).
+    if (views_name == "auto") views_name = s.detect.view.up ? "panorama" : "pinhole";
+    s.detect.views = ex::parse_detect_views(views_name);
     if (!boxes_path.empty()) s.boxes = ex::read_boxes(boxes_path);
 
     if (!streaming) {
@@ -362,7 +435,10 @@ int main(int argc, char** argv) {
       const cv::Mat rgb = to_rgb(bgr, calib);
       Worker worker(s);
       const FrameOutput f = worker.run(rgb, camera, verbose);
-      for (const std::string& w : f.skipped) std::fprintf(stderr, "fishproj_pose: %s\n", w.c_str());
+      for (std::size_t i = 0; i < f.skipped.size(); ++i) {
+        std::fprintf(stderr, "fishproj_pose: skipped %s: %s\n",
+                     ex::box_text(f.skipped[i].box).c_str(), f.skipped[i].reason.c_str());
+      }
       std::ofstream out(out_path);
       out << frame_json(image_path, calib, worker, s, f).dump(1) << "\n";
       if (!out) throw std::runtime_error("cannot write '" + out_path + "'");
@@ -379,10 +455,10 @@ int main(int argc, char** argv) {
         char score[32] = "";
         if (std::isfinite(f.scores[i]))
           std::snprintf(score, sizeof score, ", score %.2f", f.scores[i]);
-        std::printf("person %zu: %s crop, MBBA %.1f deg, presence %.2f, root at %.2f m%s\n", i,
+        std::printf("person %zu: %s crop (%s), MBBA %.1f deg, presence %.2f, root at %.2f m%s\n", i,
                     std::string(fishproj::short_name(p.projection)).c_str(),
-                    p.mbba_rad * 180 / double(EIGEN_PI), p.prediction.presence,
-                    p.root_mm().norm() / 1000, score);
+                    p.roi ? "aligned" : "box", p.mbba_rad * 180 / double(EIGEN_PI),
+                    p.prediction.presence, p.root_mm().norm() / 1000, score);
       }
       std::printf("%zu people -> %s%s%s\n", f.people.size(), out_path.c_str(),
                   overlay_path.empty() ? "" : ", ", overlay_path.c_str());
@@ -430,7 +506,8 @@ int main(int argc, char** argv) {
       if (!out) throw std::runtime_error("cannot write '" + out_path + "'");
       if (!r.json.empty() && r.json.contains("skipped")) {
         for (const auto& w : r.json["skipped"]) {
-          progress.message("frame " + std::to_string(r.index) + ": " + w.get<std::string>());
+          progress.message("frame " + std::to_string(r.index) + ": skipped " + w["box"].dump() +
+                           ": " + w["reason"].get<std::string>());
         }
       }
       if (want_overlay) {

@@ -91,9 +91,10 @@ if(NOT FISHPROJ_SANITIZE AND NOT FISHPROJ_TEST_FILTER)
     ENVIRONMENT "FISHPROJ_MODELS_DIR=${PROJECT_SOURCE_DIR}/models;PYTHONDONTWRITEBYTECODE=1")
 endif()
 
-# The pipeline with BlazePose: the models of scripts/setup_models.sh and OpenCV DNN.
+# The pipeline with BlazePose: the models of scripts/setup_models.sh and OpenCV DNN (and the
+# person detector of examples/common, whose header has HOG's objdetect).
 if(TARGET test_pipeline_blazepose)
-  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn)
+  find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs dnn objdetect)
   target_link_libraries(test_pipeline_blazepose PRIVATE ${OpenCV_LIBS})
   target_compile_definitions(test_pipeline_blazepose PRIVATE
     FISHPROJ_MODEL_DIR="${PROJECT_SOURCE_DIR}/models" FISHPROJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,11 +1,14 @@
 // Crop cameras: the zoom rule (side midpoints inside, one on the border), the box centre at the
-// crop centre, point transfer both ways, options, and bad boxes.
+// crop centre, point transfer both ways, options, and bad boxes; crop cameras aligned to a
+// region of interest in ray space (fishproj/warp/roi.hpp): MediaPipe's rule for every
+// projection, its crop on a pinhole image, and the region's dependence on rays alone.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fishproj/fishproj.hpp>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "lenses.hpp"
@@ -186,6 +189,134 @@ TEST(CropCamera, BadInputThrows) {
                                              Projection::kEquidistantCylindrical));
   EXPECT_THROW(fishproj::make_crop_camera(ds, {0, 1200}, Box{1, 1, 5, 5}, Projection::kPinhole),
                std::invalid_argument);
+}
+
+// --- regions of interest --------------------------------------------------------------------
+
+using fishproj::RayRoi;
+
+/// Keypoints of a person in the fisheye: the hips at `at` and the body's circle point 150 px
+/// away at `roll_deg` from the image's up (clockwise), so the body leans or lies that way.
+std::pair<Eigen::Vector2d, Eigen::Vector2d> keypoints(const Eigen::Vector2d& at, double roll_deg) {
+  const double a = roll_deg * M_PI / 180;
+  return {at, at + 150 * Eigen::Vector2d(std::sin(a), -std::cos(a))};
+}
+
+/// For every projection, at the centre and near the rim of the 195 deg lens and at 8 rolls:
+/// the hips land at the crop centre and the circle point straight above it at (H / 2) /
+/// (1 + margin), MediaPipe's 1.25 for margin 0.25 (1e-8 px: double rounding through the
+/// models); the crop's up is towards the circle point, whatever the roll.
+TEST(CropRoi, HipsAtTheCentreCircleStraightAbove) {
+  const auto ds = lens().camera();
+  CropOptions options;
+  options.margin = 0.25;
+  for (const Eigen::Vector2d& at : {Eigen::Vector2d(959.5, 599.5), Eigen::Vector2d(300, 700),
+                                    Eigen::Vector2d(1700, 250), Eigen::Vector2d(900, 1100)}) {
+    for (int roll = 0; roll < 360; roll += 45) {
+      const auto [hip, circle] = keypoints(at, roll);
+      const auto roi = fishproj::roi_from_keypoints(ds, hip, circle);
+      ASSERT_TRUE(roi.has_value());
+      for (Projection p : fishproj::kProjections) {
+        SCOPED_TRACE(::testing::Message()
+                     << short_name(p) << " at " << at.transpose() << " roll " << roll);
+        const auto crop = fishproj::make_crop_camera(ds, *roi, p, options);
+        EXPECT_TRUE(fishproj::is_rotation(crop.R_crop_cam, 1e-12));
+        Eigen::Vector2d h, c;
+        ASSERT_TRUE(fishproj::input_to_crop(crop, ds, hip, h));
+        ASSERT_TRUE(fishproj::input_to_crop(crop, ds, circle, c));
+        EXPECT_NEAR((h - Eigen::Vector2d(127.5, 127.5)).norm(), 0, 1e-8);
+        EXPECT_NEAR(c.x(), 127.5, 1e-8);
+        EXPECT_NEAR(c.y(), 127.5 - 128 / 1.25, 1e-8);
+      }
+    }
+  }
+}
+
+/// On a pinhole image with the hips at the principal point, a PH crop of the region is
+/// MediaPipe's: a square of side 2 x 1.25 x |circle - hips| in image pixels, rolled to the body's
+/// axis (the crop's border midpoints map to image points at 1.25 |d| from the hips along and
+/// across the axis; 1e-9 px).
+TEST(CropRoi, MediaPipesCropOnAPinholeImage) {
+  const fishproj::Pinhole<double> photo(Eigen::Vector4d(554.3, 554.3, 319.5, 239.5));
+  const Eigen::Vector2d hip(319.5, 239.5), d(60, -170);
+  const auto roi = fishproj::roi_from_keypoints(photo, hip, Eigen::Vector2d(hip + d));
+  ASSERT_TRUE(roi.has_value());
+  CropOptions options;
+  options.margin = 0.25;
+  const auto crop = fishproj::make_crop_camera(photo, *roi, Projection::kPinhole, options);
+  const Eigen::Vector2d along = d.normalized(), across(-along.y(), along.x());
+  const double half = 1.25 * d.norm();
+  // Crop top, bottom, right and left border midpoints (pixel edges at -0.5 and 255.5).
+  const std::pair<Eigen::Vector2d, Eigen::Vector2d> borders[] = {
+      {{127.5, -0.5}, hip + half * along},
+      {{127.5, 255.5}, hip - half * along},
+      {{255.5, 127.5}, hip + half * across},
+      {{-0.5, 127.5}, hip - half * across}};
+  for (const auto& [uv_crop, expected] : borders) {
+    Eigen::Vector2d uv;
+    ASSERT_TRUE(fishproj::crop_to_input(crop, photo, uv_crop, uv));
+    EXPECT_NEAR((uv - expected).norm(), 0, 1e-9) << uv_crop.transpose();
+  }
+}
+
+/// The region lives in ray space: rotating both rays by Q (a camera turned by Q^T) gives the
+/// crop camera R Q^T with the same model, so every crop pixel sees Q times its former ray.
+TEST(CropRoi, DependsOnRaysAlone) {
+  const auto ds = lens().camera();
+  const Eigen::Vector3d c = Eigen::Vector3d(0.5, 0.2, 0.8).normalized();
+  const Eigen::Vector3d u = Eigen::Vector3d(0.4, -0.3, 0.9).normalized();
+  const Eigen::Matrix3d Q =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, -0.5).normalized()).toRotationMatrix();
+  for (Projection p : fishproj::kProjections) {
+    const auto a = fishproj::make_crop_camera(ds, *fishproj::roi_from_rays(c, u), p);
+    const auto b = fishproj::make_crop_camera(ds, *fishproj::roi_from_rays(Q * c, Q * u), p);
+    EXPECT_LT((b.R_crop_cam * Q - a.R_crop_cam).cwiseAbs().maxCoeff(), 1e-12) << short_name(p);
+    EXPECT_LT((b.camera.params() - a.camera.params()).cwiseAbs().maxCoeff(), 1e-9);
+  }
+}
+
+/// Regions that are not ones give no region or an error: parallel or opposite rays, NaN, a
+/// keypoint outside the lens's domain; a bad centre, up or radius, a bad size or margin, and a
+/// PH crop of a radius of 95 deg (the circle's rays behind the crop camera) throw.
+TEST(CropRoi, BadRegions) {
+  const auto ds = lens().camera();
+  const Eigen::Vector3d z(0, 0, 1);
+  EXPECT_FALSE(fishproj::roi_from_rays(z, 2 * z));
+  EXPECT_FALSE(fishproj::roi_from_rays(z, -z));
+  EXPECT_FALSE(fishproj::roi_from_rays(z, Eigen::Vector3d(std::nan(""), 0, 1)));
+  EXPECT_FALSE(fishproj::roi_from_rays(Eigen::Vector3d::Zero(), z));
+  EXPECT_FALSE(
+      fishproj::roi_from_keypoints(ds, Eigen::Vector2d(960, 600), Eigen::Vector2d(-5000, 600)));
+  RayRoi roi = *fishproj::roi_from_rays(z, Eigen::Vector3d(0, -1, 2));
+  EXPECT_NEAR(roi.radius, std::atan2(1, 2), 1e-15);
+  EXPECT_NEAR((roi.up - Eigen::Vector3d(0, -1, 0)).norm(), 0, 1e-15);
+  const auto throws = [&](const RayRoi& r, Projection p = Projection::kPinhole,
+                          const CropOptions& o = CropOptions()) {
+    EXPECT_THROW(fishproj::make_crop_camera(ds, r, p, o), std::invalid_argument);
+  };
+  RayRoi bad = roi;
+  bad.up = z;  // along the centre
+  throws(bad);
+  bad = roi;
+  bad.center *= 2;
+  throws(bad);
+  bad = roi;
+  bad.radius = 0;
+  throws(bad);
+  bad.radius = M_PI;
+  throws(bad);
+  bad.radius = std::nan("");
+  throws(bad);
+  CropOptions o;
+  o.height = 0;
+  throws(roi, Projection::kPinhole, o);
+  o = {};
+  o.margin = -1;
+  throws(roi, Projection::kPinhole, o);
+  bad = roi;
+  bad.radius = 95 * M_PI / 180;
+  throws(bad);
+  EXPECT_NO_THROW(fishproj::make_crop_camera(ds, bad, Projection::kEquidistant));
 }
 
 }  // namespace

@@ -101,23 +101,27 @@ class FixedDetector : public fishproj::examples::Detector {
   Box box_;
 };
 
-/// detect_fisheye() carries a view box and its keypoints back exactly as view_box_to_input()
-/// and view_point_to_input() do, per view, then merges; on the raw image, resized to the
-/// views' resolution, the box of the whole resized image comes back as the whole image
-/// (1e-9 px: the scale factors' double rounding).
+/// detect_in_views() (what detect_fisheye() merges) carries a view box and its keypoints back
+/// exactly as view_box_to_input() and view_point_to_input() do, per view; on the raw image,
+/// resized to the views' resolution, the box of the whole resized image comes back as the whole
+/// image (1e-9 px: the scale factors' double rounding).
 TEST(Detect, BoxesAndKeypointsComeBackThroughTheModels) {
   const Box b{200, 150, 60, 140};
   DetectOptions o;
   o.view.pixels_per_radian = 300;
   o.views = DetectViews::kPinhole;
-  const auto d =
-      fishproj::examples::detect_fisheye(FixedDetector(b), scene().fisheye, lens().camera(), o);
   fishproj::ViewOptions vo = o.view;
   vo.set = fishproj::ViewSet::kPinhole;
   const auto views = fishproj::make_views(lens().camera(), image_size(), vo);
-  ASSERT_EQ(d.size(), views.size());  // the same view box in each view: far apart, all kept
+  const auto d = fishproj::examples::detect_in_views(FixedDetector(b), scene().fisheye,
+                                                     lens().camera(), views, o);
+  // The same view box in each view, but for views where it lies off the sensor.
+  std::size_t on_sensor = 0;
   for (const auto& v : views) {
-    const Box e = *fishproj::view_box_to_input(v, lens().camera(), image_size(), b);
+    const auto mapped = fishproj::view_box_to_input(v, lens().camera(), image_size(), b);
+    if (!mapped) continue;
+    ++on_sensor;
+    const Box e = *mapped;
     const auto k = *fishproj::view_point_to_input(v, lens().camera(), b.corners()[2]);
     int matches = 0;
     for (const Detection& x : d) {
@@ -128,6 +132,8 @@ TEST(Detect, BoxesAndKeypointsComeBackThroughTheModels) {
     }
     EXPECT_EQ(matches, 1);
   }
+  EXPECT_EQ(d.size(), on_sensor);
+  EXPECT_GE(on_sensor, views.size() / 2);
   o.views = DetectViews::kRaw;
   const double s = 300 / fishproj::lens_pixels_per_radian(lens().camera());
   const Box whole{-0.5, -0.5, std::round(1920 * s), std::round(1200 * s)};

@@ -4,6 +4,7 @@
 // user-given ONNX detector on a tiny model with known output (tests/python/make_tiny_detector.py).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include "detector.hpp"
 #include "lenses.hpp"
 #include "onnx_detector.hpp"
+#include "sample.hpp"
 
 namespace {
 
@@ -42,6 +44,7 @@ const BlazePoseDetector& blazepose() {
   return d;
 }
 
+using fishproj::test_detect::image_size;
 using fishproj::test_detect::kCloseUp;
 using fishproj::test_detect::kFullView;
 using fishproj::test_detect::lens;
@@ -287,6 +290,91 @@ TEST(OnnxDetector, LetterboxMapsPixelCentres) {
               0, 1e-12);
   EXPECT_EQ(lb.input.at<cv::Vec3b>(100, 100), cv::Vec3b(1, 2, 3));
   EXPECT_EQ(lb.input.at<cv::Vec3b>(10, 100), cv::Vec3b(0, 0, 0));
+}
+
+// --- any orientation, one detection per person ------------------------------------------------
+
+namespace sample = fishproj::examples::sample;
+
+/// A ceiling camera (the mv_5p1mp_185 lens on a sensor of half the size, looking straight
+/// down) sees the photo's full-view person at 8 rolls in one image: 45 deg off the axis at 0,
+/// 45, ..., 315 deg around it, heads away from the centre. Through the panorama with the
+/// world's up known (--up 0,0,-1), at 150 px per radian, BlazePose's detector finds each of
+/// them exactly once (a detection whose box centre lies within 12 deg of the person's; measured:
+/// 8 of 8 and one more box), each with the keypoints of an aligned crop.
+TEST(BlazePoseDetector, CeilingCameraAtEightRolls) {
+  REQUIRE_MODEL();
+  const sample::Lens ceiling = sample::scaled(sample::ceiling_lens(), 0.5);
+  const auto rotations = sample::ceiling_ring(8, 45);
+  const cv::Mat photo = photo_rgb();
+  const auto image =
+      sample::render_people(fishproj::interop::view<const std::uint8_t>(photo), ceiling, rotations);
+  DetectOptions o;
+  o.views = DetectViews::kPanorama;
+  o.view.up = sample::ceiling_up();
+  o.view.pixels_per_radian = 150;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto found = fishproj::examples::detect_fisheye(
+      blazepose(), fishproj::interop::to_mat(image.view()), ceiling.camera, o);
+  std::printf(
+      "ceiling, 8 rolls: %zu detections in %.0f ms\n", found.size(),
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  std::vector<int> count(rotations.size(), 0);
+  for (const Detection& d : found) {
+    EXPECT_TRUE(d.roi.has_value());
+    Eigen::Vector3d c;
+    ASSERT_TRUE(ceiling.camera.unproject(d.box.center(), c));
+    for (std::size_t k = 0; k < rotations.size(); ++k) {
+      const Box truth = sample::fisheye_box_in(ceiling, sample::full_view_box(), rotations[k]);
+      Eigen::Vector3d t;
+      ASSERT_TRUE(ceiling.camera.unproject(truth.center(), t));
+      if (fishproj::angle_between(c, t) < 12 * M_PI / 180) ++count[k];
+    }
+  }
+  for (std::size_t k = 0; k < count.size(); ++k) {
+    EXPECT_EQ(count[k], 1) << "the person at " << 45 * k << " deg around the axis";
+  }
+}
+
+/// The overlap scene: the full-view person of the fisheye scene (66 deg off the axis) lies
+/// whole in two or more pinhole views (90 deg, at 300 px per radian); BlazePose's detector
+/// finds him in each of them, and merging (fishproj/warp/merge.hpp, the boxes at 0.5) leaves
+/// one detection of him. The close-up, whole in no view, is not counted.
+TEST(BlazePoseDetector, OnePersonInTheOverlapOfViews) {
+  REQUIRE_MODEL();
+  DetectOptions o = detect_options(DetectViews::kPinhole);
+  o.view.up = Eigen::Vector3d(0, -1, 0);
+  const auto views = fishproj::examples::detection_views(lens().camera(), image_size(), o);
+  const Box truth = scene().truth[0];
+  std::vector<fishproj::CropCamera<double>> holding;
+  for (const auto& v : views) {
+    bool whole = true;
+    for (const Eigen::Vector2d& p : truth.corners()) {
+      Eigen::Vector2d q;
+      whole = whole && fishproj::input_to_crop(v, lens().camera(), p, q) && q.x() >= -0.5 &&
+              q.y() >= -0.5 && q.x() <= v.width - 0.5 && q.y() <= v.height - 0.5;
+    }
+    if (whole) holding.push_back(v);
+  }
+  ASSERT_GE(holding.size(), 2u);
+  const auto merged =
+      fishproj::examples::detect_fisheye(blazepose(), scene().fisheye, lens().camera(), holding, o);
+  // The same views one at a time: each finds him (IoU > 0.5 with his box).
+  int raw = 0;
+  for (const auto& v : holding) {
+    const auto one =
+        fishproj::examples::detect_fisheye(blazepose(), scene().fisheye, lens().camera(), {v}, o);
+    raw += int(std::count_if(one.begin(), one.end(), [&](const Detection& d) {
+      return fishproj::box_iou(d.box, truth) > 0.5;
+    }));
+  }
+  const auto him = std::count_if(merged.begin(), merged.end(), [&](const Detection& d) {
+    return fishproj::box_iou(d.box, truth) > 0.5 || fishproj::box_ios(d.box, truth) > 0.8;
+  });
+  std::printf("overlap: %zu views hold him whole, %d detections of him in them, %ld merged\n",
+              holding.size(), raw, long(him));
+  EXPECT_GE(raw, 2);
+  EXPECT_EQ(him, 1);
 }
 
 }  // namespace

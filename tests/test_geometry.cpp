@@ -1,4 +1,4 @@
-// look_at, is_rotation and angle_between, for float, double and ceres::Jet.
+// look_at, level_rotation, is_rotation and angle_between, for float, double and ceres::Jet.
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
@@ -116,6 +116,54 @@ TEST(GeometryJet, Derivatives) {
   EXPECT_NEAR(R(2, 0).a, std::cos(0.3), 1e-15);
   EXPECT_NEAR(R(2, 0).v[0], -std::sin(0.3), 1e-15);
   EXPECT_TRUE(fishproj::is_rotation<J>(R, J(1e-12)));
+}
+
+/// The level frame of a tilted camera is the rotation by -tilt about the camera's x axis
+/// (p_level = R p_cam: the optical axis points `tilt` below the horizon, y down), over the
+/// whole range of tilts, looking straight down and up included; for the image's up it is the
+/// identity.
+TYPED_TEST(Geometry, LevelRotationOfATilt) {
+  using T = TypeParam;
+  for (int deg = -90; deg <= 90; deg += 15) {
+    const double t = deg * M_PI / 180;
+    const Eigen::Matrix<T, 3, 3> R = fishproj::level_rotation<T>(fishproj::up_for_tilt<T>(T(t)));
+    const Eigen::Matrix3d expected =
+        Eigen::AngleAxisd(-t, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    EXPECT_LT((R.template cast<double>() - expected).cwiseAbs().maxCoeff(),
+              10 * double(tolerance<T>()))
+        << deg;
+    // The optical axis in the level frame: elevation `tilt`, azimuth 0.
+    const Vec3<T> axis = R * Vec3<T>(T(0), T(0), T(1));
+    EXPECT_NEAR(double(axis.y()), std::sin(t), 10 * double(tolerance<T>()));
+  }
+  EXPECT_LT(
+      (fishproj::level_rotation<T>(fishproj::image_up<T>()) - Eigen::Matrix<T, 3, 3>::Identity())
+          .cwiseAbs()
+          .maxCoeff(),
+      tolerance<T>());
+}
+
+/// For any up: a rotation whose y row is the world's down and whose z row (the heading) is
+/// horizontal and leans towards the optical axis; the heading of a camera looking straight
+/// down or up is the limit of tilting towards it without roll (checked 1e-3 rad short of it).
+TYPED_TEST(Geometry, LevelRotationOfAnyUp) {
+  using T = TypeParam;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  for (int i = 0; i < 2000; ++i) {
+    const Vec3<T> up = Vec3<double>(g(rng), g(rng), g(rng)).cast<T>() * T(2);
+    const Eigen::Matrix<T, 3, 3> R = fishproj::level_rotation<T>(up);
+    ASSERT_TRUE(fishproj::is_rotation<T>(R, tolerance<T>()));
+    EXPECT_LT((R.row(1).transpose() + up.normalized()).norm(), tolerance<T>());
+    EXPECT_LT(std::abs(R.row(2).dot(up)), 10 * tolerance<T>());
+    EXPECT_GE(R(2, 2), T(0));  // the heading does not point behind the camera
+  }
+  for (const double sign : {1.0, -1.0}) {
+    const Eigen::Matrix<T, 3, 3> at = fishproj::level_rotation<T>(Vec3<T>(T(0), T(0), T(-sign)));
+    const Eigen::Matrix<T, 3, 3> near =
+        fishproj::level_rotation<T>(fishproj::up_for_tilt<T>(T(sign * (M_PI / 2 - 1e-3))));
+    EXPECT_LT((at - near).cwiseAbs().maxCoeff(), T(2e-3)) << sign;
+  }
 }
 
 }  // namespace

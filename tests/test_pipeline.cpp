@@ -1,8 +1,9 @@
 // Tests of the per-person pipeline (fishproj/pose/pipeline.hpp) with a geometric crop network
 // that knows the person's true joints: the pipeline must give them back exactly for every
-// projection, with a DS input and with UCM, EUCM, FOV, radtan and omni inputs fitted to it,
-// carry the 2D joints into the input image, and refuse bad boxes and malformed network output
-// with clear errors.
+// projection, from box crops and from crops aligned to a region of interest, with a DS input
+// and with UCM, EUCM, FOV, radtan and omni inputs fitted to it, carry the 2D joints into the
+// input image, refuse bad boxes and malformed network output with clear errors, and, for the
+// people of one image, list the failure of one person and go on with the others.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,6 +13,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "lenses.hpp"
 #include "skeleton.hpp"
@@ -31,8 +33,11 @@ struct OracleNetwork {
   Box box;
   Projection projection;
   examples::Pose joints_cam;
+  std::optional<RayRoi> roi = std::nullopt;  // the crop is the region's, not the box's
   int calls = 0;
-  bool bad_sizes = false;  // report one 3D joint fewer than 2D joints
+  bool bad_sizes = false;   // report one 3D joint fewer than 2D joints
+  bool not_finite = false;  // report a NaN joint
+  double presence = 1;
 
   CropOptions crop_options() const {
     CropOptions o;
@@ -44,7 +49,8 @@ struct OracleNetwork {
     EXPECT_EQ(crop_rgb.width, 256);
     EXPECT_EQ(crop_rgb.height, 256);
     EXPECT_EQ(crop_rgb.channels, 3);
-    const auto crop = make_crop_camera(input, image_size, box, projection, crop_options());
+    const auto crop = roi ? make_crop_camera(input, *roi, projection, crop_options())
+                          : make_crop_camera(input, image_size, box, projection, crop_options());
     CropPrediction p;
     const Eigen::Matrix3Xd in_crop = crop.R_crop_cam * joints_cam;
     p.uv_crop.resize(2, kNumJoints);
@@ -55,8 +61,9 @@ struct OracleNetwork {
     }
     p.offsets_mm = in_crop.colwise() - in_crop.col(examples::h36m::kPelvis);
     if (bad_sizes) p.offsets_mm.conservativeResize(3, kNumJoints - 1);
+    if (not_finite) p.uv_crop(0, 3) = std::nan("");
     p.confidence = Eigen::RowVectorXd::Ones(kNumJoints);
-    p.presence = 1;
+    p.presence = presence;
     return p;
   }
 };
@@ -214,6 +221,123 @@ TEST_F(PipelineTest, RefusesBadBoxesAndMalformedOutput) {
   }
   Image<std::uint8_t> grey(lens.width, lens.height, 1);
   EXPECT_THROW(estimate_person(net, camera, grey.view(), box, options), std::invalid_argument);
+}
+
+/// A crop aligned to a region of interest (centred on the pelvis's ray, up towards the head's)
+/// gives back the true pose for every projection as the box crop does; the crop is the
+/// region's: the pelvis at its centre, the head straight above it.
+TEST_F(PipelineTest, AlignedCropRecoversTheTruePose) {
+  for (const double angle : {0.0, 60.0}) {
+    const examples::Pose truth = person(2500, angle);
+    const Box box = box_of(truth);
+    const auto roi =
+        roi_from_rays(truth.col(examples::h36m::kPelvis), truth.col(examples::h36m::kHead));
+    ASSERT_TRUE(roi.has_value());
+    for (Projection p : kProjections) {
+      OracleNetwork net{camera, size, box, p, truth};
+      net.roi = roi;
+      PersonOptions options;
+      options.projection = p;
+      const PersonEstimate e =
+          estimate_person(net, camera, image.view(), PersonRegion{box, roi}, options);
+      ASSERT_TRUE(e.roi.has_value());
+      EXPECT_LT((e.pose.joints - truth).cwiseAbs().maxCoeff(), 1e-6) << short_name(p);
+      Eigen::Vector2d pelvis, head;
+      ASSERT_TRUE(e.crop.camera.project(
+          Eigen::Vector3d(e.crop.R_crop_cam * truth.col(examples::h36m::kPelvis)), pelvis));
+      ASSERT_TRUE(e.crop.camera.project(
+          Eigen::Vector3d(e.crop.R_crop_cam * truth.col(examples::h36m::kHead)), head));
+      EXPECT_NEAR((pelvis - Eigen::Vector2d(127.5, 127.5)).norm(), 0, 1e-9);
+      EXPECT_NEAR(head.x(), 127.5, 1e-9);
+      EXPECT_NEAR(head.y(), 127.5 - 128 / 1.25, 1e-8);  // the oracle's margin, 0.25
+    }
+  }
+}
+
+/// A crowd of three oracles, one per region, in order; one of them can throw, give a NaN or
+/// a low presence.
+struct Crowd {
+  std::vector<OracleNetwork<DoubleSphere<double>>> people;
+  int call = 0, fails = -1;
+  CropOptions crop_options() const { return people.front().crop_options(); }
+  CropPrediction predict(const ImageView<const std::uint8_t>& crop) {
+    const int i = call++;
+    if (i == fails) throw std::runtime_error("the runtime failed on this crop");
+    return people[std::size_t(i)].predict(crop);
+  }
+};
+
+/// The people of one image each on their own: a network that throws for one of three, a NaN
+/// output, a pose below the minimum presence, a region outside the image and an exception that
+/// is no std::exception each skip that person with the reason, and the others come back,
+/// exact, in their order.
+TEST_F(PipelineTest, PeopleAreEstimatedEachOnTheirOwn) {
+  const std::vector<examples::Pose> truth{person(2500, -40), person(3000, 10), person(2000, 50)};
+  std::vector<PersonRegion> regions;
+  Crowd crowd;
+  for (const auto& t : truth) {
+    regions.push_back({box_of(t), std::nullopt});
+    crowd.people.push_back(
+        OracleNetwork{camera, size, regions.back().box, Projection::kPinhole, t});
+  }
+  PeopleOptions options;
+  options.person.projection = Projection::kPinhole;
+  const auto expect_all_but = [&](const PeopleEstimate& r, std::size_t left_out,
+                                  const std::string& reason, bool bad_region) {
+    ASSERT_EQ(r.people.size(), 2u);
+    ASSERT_EQ(r.skipped.size(), 1u);
+    EXPECT_EQ(r.skipped[0].index, left_out);
+    EXPECT_NE(r.skipped[0].reason.find(reason), std::string::npos) << r.skipped[0].reason;
+    EXPECT_EQ(r.skipped[0].bad_region, bad_region);
+    EXPECT_EQ(r.skipped[0].box.x, regions[left_out].box.x);
+    for (std::size_t k = 0; k < 2; ++k) {
+      const std::size_t i = r.indices[k];
+      EXPECT_NE(i, left_out);
+      EXPECT_LT((r.people[k].pose.joints - truth[i]).cwiseAbs().maxCoeff(), 1e-6);
+    }
+    EXPECT_LT(r.indices[0], r.indices[1]);
+  };
+  crowd.fails = 1;
+  expect_all_but(estimate_people(crowd, camera, image.view(), regions, options), 1,
+                 "the runtime failed on this crop", false);
+  crowd.fails = -1;
+  crowd.call = 0;
+  crowd.people[2].not_finite = true;
+  expect_all_but(estimate_people(crowd, camera, image.view(), regions, options), 2,
+                 "the network's output is not finite", false);
+  crowd.people[2].not_finite = false;
+  crowd.call = 0;
+  crowd.people[0].presence = 0.39;
+  expect_all_but(estimate_people(crowd, camera, image.view(), regions, options), 0,
+                 "presence 0.39 is below the minimum 0.50", false);
+  crowd.call = 0;
+  options.min_presence = 0.3;
+  EXPECT_EQ(estimate_people(crowd, camera, image.view(), regions, options).people.size(), 3u);
+  crowd.people[0].presence = 1;
+  // A region outside the image: refused before the network runs, so the network's second call
+  // is the third person's.
+  std::vector<PersonRegion> with_bad = regions;
+  with_bad[1].box = Box{5000, 100, 50, 50};
+  Crowd shifted{{crowd.people[0], crowd.people[2]}};
+  const PeopleEstimate r = estimate_people(shifted, camera, image.view(), with_bad, options);
+  ASSERT_EQ(r.skipped.size(), 1u);
+  EXPECT_EQ(r.skipped[0].index, 1u);
+  EXPECT_TRUE(r.skipped[0].bad_region);
+  EXPECT_NE(r.skipped[0].reason.find("outside the image"), std::string::npos);
+  ASSERT_EQ(r.people.size(), 2u);
+  EXPECT_LT((r.people[1].pose.joints - truth[2]).cwiseAbs().maxCoeff(), 1e-6);
+  // Whatever the network throws.
+  struct Odd {
+    CropOptions crop_options() const { return {}; }
+    CropPrediction predict(const ImageView<const std::uint8_t>&) { throw 42; }
+  } odd;
+  const PeopleEstimate o = estimate_people(odd, camera, image.view(), regions, options);
+  EXPECT_TRUE(o.people.empty());
+  ASSERT_EQ(o.skipped.size(), 3u);
+  EXPECT_NE(o.skipped[2].reason.find("no std::exception"), std::string::npos);
+  options.min_presence = 1.5;
+  EXPECT_THROW(estimate_people(crowd, camera, image.view(), regions, options),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include <opencv2/imgproc.hpp>
 #include <string>
 
+#include "blazepose_detector.hpp"
 #include "consistency.hpp"
 #include "crop_network.hpp"
 #include "pose_output.hpp"
@@ -202,6 +203,93 @@ TEST_F(BlazePoseTest, ConsistencyWithThePhoto) {
       }
     }
   }
+}
+
+/// The ceiling sample: its committed camera is the mv_5p1mp_185 lens, its committed boxes follow
+/// from the photo's through the sample's rotation (to the 0.1 px they are rounded to), and the
+/// pipeline on them with the world's up of a camera looking straight down sees a person in each
+/// (presence > 0.5) 1.5-5 m away (the photo's people, 40 deg tall at 60 deg of field of view).
+TEST_F(BlazePoseTest, CeilingSample) {
+  const auto calib =
+      io::read_calibration(FISHPROJ_SOURCE_DIR "/examples/data/sample/ceiling_camera.json").front();
+  const sample::Lens lens = sample::ceiling_lens();
+  EXPECT_EQ(calib.camera.params(), lens.camera.params());
+  EXPECT_EQ(calib.width, lens.size.x());
+  const auto boxes =
+      examples::read_boxes(FISHPROJ_SOURCE_DIR "/examples/data/sample/ceiling_boxes.json");
+  ASSERT_EQ(boxes.size(), 2u);
+  const Box photo_boxes[] = {sample::ceiling_left_box(), sample::ceiling_right_box()};
+  for (std::size_t i = 0; i < 2; ++i) {
+    const Box b = sample::fisheye_box_in(lens, photo_boxes[i], sample::ceiling_rotation());
+    EXPECT_NEAR(boxes[i].x, b.x, 0.051);
+    EXPECT_NEAR(boxes[i].y, b.y, 0.051);
+    EXPECT_NEAR(boxes[i].width, b.width, 0.051);
+    EXPECT_NEAR(boxes[i].height, b.height, 0.051);
+  }
+  const cv::Mat photo2 = read_rgb(sample::kCeilingPhotoPath);
+  ASSERT_FALSE(photo2.empty());
+  const auto fish = sample::render_into(interop::view<const std::uint8_t>(photo2), lens,
+                                        sample::ceiling_rotation());
+  struct Upright {
+    BlazePoseNetwork& net;
+    CropOptions crop_options() const {
+      CropOptions o = net.crop_options();
+      o.up = sample::ceiling_up();
+      return o;
+    }
+    CropPrediction predict(const ImageView<const std::uint8_t>& c) { return net.predict(c); }
+  } upright{*net_};
+  for (const Box& b : boxes) {
+    const PersonEstimate e = estimate_person(upright, lens.camera, fish.view(), b);
+    EXPECT_GT(e.prediction.presence, 0.5);
+    EXPECT_GT(e.root_mm().norm(), 1500);
+    EXPECT_LT(e.root_mm().norm(), 5000);
+  }
+}
+
+/// The rolled experiment at one of its configurations (60 deg off the axis, rolled 90 deg, DS
+/// crops, no jitter; the whole table is fishproj_make_sample --rolled): the box crop with the
+/// image's up shows the person lying and the network fails (measured: 381 mm MPJPE); the box
+/// crop with the world's up and the crop aligned to the detector's keypoints stand him up (19
+/// and 31 mm): below 60 mm, and the image-up crop above 150 mm.
+TEST_F(BlazePoseTest, RolledPersonNeedsAnUprightCrop) {
+  namespace consistency = examples::consistency;
+  const PersonEstimate ref = consistency::reference(*net_, photo());
+  const std::string model = std::string(FISHPROJ_MODEL_DIR) + "/blazepose_detector.onnx";
+  const examples::BlazePoseDetector detector(model);
+  const auto found = detector.detect(photo_);
+  ASSERT_FALSE(found.empty());
+  const sample::Lens lens = sample::ceiling_lens();
+  const Eigen::Matrix3d R = consistency::rolled_rotation(60, 90);
+  const auto fish = sample::render_into(photo(), lens, R);
+  const Box box = sample::fisheye_box_in(lens, sample::full_view_box(), R);
+  PersonOptions o;
+  o.projection = Projection::kDoubleSphere;
+  const auto error = [&](const PersonEstimate& e) {
+    return consistency::mpjpe(R.transpose() * e.pose.joints, ref.pose.joints);
+  };
+  const double image_up = error(estimate_person(*net_, lens.camera, fish.view(), box, o));
+  struct WorldUp {
+    BlazePoseNetwork& net;
+    Eigen::Vector3d up;
+    CropOptions crop_options() const {
+      CropOptions c = net.crop_options();
+      c.up = up;
+      return c;
+    }
+    CropPrediction predict(const ImageView<const std::uint8_t>& c) { return net.predict(c); }
+  } world_up{*net_, R * Eigen::Vector3d(0, -1, 0)};
+  const double upright = error(estimate_person(world_up, lens.camera, fish.view(), box, o));
+  const auto roi = roi_from_rays(R * sample::photo_ray(found.front().keypoints[0]),
+                                 R * sample::photo_ray(found.front().keypoints[1]));
+  ASSERT_TRUE(roi.has_value());
+  const double aligned =
+      error(estimate_person(*net_, lens.camera, fish.view(), PersonRegion{box, roi}, o));
+  std::printf("rolled 90 deg at 60 deg: image up %.1f, world up %.1f, aligned %.1f mm MPJPE\n",
+              image_up, upright, aligned);
+  EXPECT_GT(image_up, 150.0);
+  EXPECT_LT(upright, 60.0);
+  EXPECT_LT(aligned, 60.0);
 }
 
 }  // namespace

@@ -163,6 +163,10 @@ class BlazePoseDetector : public Detector {
   }
 
   std::string name() const override { return "blazepose"; }
+  /// Any roll: the detector predicts the body's axis (keypoint 0 -> 1) and finds the photo's
+  /// full-view person rolled by each of 0, 45, ..., 315 deg (score 0.91-0.96; and on a ceiling
+  /// camera, tests/test_detect_blazepose.cpp).
+  double rotation_tolerance_deg() const override { return 180; }
   const BlazePoseDetectorOptions& options() const { return options_; }
 
   /// The person box of a candidate (the file's comment), not clipped.

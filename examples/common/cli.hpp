@@ -9,6 +9,8 @@
 #include <cstdlib>
 #include <fishproj/warp/fused_warp.hpp>
 #include <map>
+#include <sstream>
+#include <stdexcept>
 #include <string>
 
 namespace fishproj::examples {
@@ -39,6 +41,28 @@ inline const std::map<std::string, AntiAlias>& anti_alias_names() {
                                                       {"supersample", AntiAlias::kSupersample},
                                                       {"pyramid", AntiAlias::kPyramid}};
   return names;
+}
+
+/// The direction "X,Y,Z" of --up: three finite numbers, not all zero.
+/// \throws std::invalid_argument saying what is wrong.
+inline Eigen::Vector3d parse_up(const std::string& text) {
+  std::stringstream in(text);
+  Eigen::Vector3d up;
+  std::string part;
+  int n = 0;
+  bool numbers = true;
+  while (std::getline(in, part, ',')) {
+    char* end = nullptr;
+    const double v = std::strtod(part.c_str(), &end);
+    numbers = numbers && n < 3 && end != part.c_str() && *end == '\0' && std::isfinite(v);
+    if (n < 3) up[n] = v;
+    ++n;
+  }
+  if (!numbers || n != 3) {
+    throw std::invalid_argument("--up needs three finite numbers X,Y,Z, got '" + text + "'");
+  }
+  if (!(up.norm() > 0)) throw std::invalid_argument("--up must not be zero, got '" + text + "'");
+  return up;
 }
 
 }  // namespace fishproj::examples

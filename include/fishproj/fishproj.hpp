@@ -26,4 +26,7 @@
 #include "fishproj/warp/crop_camera.hpp"
 #include "fishproj/warp/fused_warp.hpp"
 #include "fishproj/warp/image_view.hpp"
+#include "fishproj/warp/merge.hpp"
+#include "fishproj/warp/roi.hpp"
+#include "fishproj/warp/views.hpp"
 #include "fishproj/warp/warp_map.hpp"

@@ -1,6 +1,7 @@
 // fishproj — wide-angle camera geometry. BSD-3-Clause.
 /// \file
-/// Rotations of virtual cameras: a roll-free look-at, and the angle between two rays.
+/// Rotations of virtual cameras: a roll-free look-at, the level frame of a camera whose world up
+/// is known, and the angle between two rays.
 #pragma once
 
 #include <Eigen/Core>
@@ -55,6 +56,49 @@ Eigen::Matrix<T, 3, 3> look_at(const Eigen::Matrix<T, 3, 1>& forward,
   Eigen::Matrix<T, 3, 3> R;
   R.row(0) = x.transpose();
   R.row(1) = y.transpose();
+  R.row(2) = z.transpose();
+  return R;
+}
+
+/// \brief The world's up direction in the frame of a camera whose optical axis points `tilt`
+/// radians below the horizon, without roll: (0, -cos tilt, -sin tilt). tilt = 0 is a level
+/// camera (up is the image's up, (0, -1, 0)), pi / 2 one looking straight down (up is -z),
+/// -pi / 2 one looking straight up.
+template <class T>
+Eigen::Matrix<T, 3, 1> up_for_tilt(T tilt) {
+  using std::cos;
+  using std::sin;
+  return Eigen::Matrix<T, 3, 1>(T(0), -cos(tilt), -sin(tilt));
+}
+
+/// \brief Rotation `R_level_cam` from a camera's frame into its level frame, given the world's
+/// up direction `up` in the camera's frame (any non-zero length): p_level = R_level_cam * p_cam.
+///
+/// The level frame has y along the world's down (-up), z along the horizontal direction the
+/// camera looks (the optical axis projected onto the horizontal plane) and x = y x z. For a
+/// camera looking straight down or up (its axis within sqrt(eps) in sine of the vertical) the
+/// horizontal direction is the limit of tilting towards the vertical without roll: the image's
+/// up (-y) for a camera looking down, its down (+y) for one looking up. For up = (0, -1, 0) the
+/// result is the identity; for up_for_tilt(t) it is the rotation by t about the camera's x axis.
+/// \pre `up` is finite and non-zero (otherwise the result contains NaN).
+template <class T>
+Eigen::Matrix<T, 3, 3> level_rotation(const Eigen::Matrix<T, 3, 1>& up) {
+  using std::sqrt;
+  using Vec3 = Eigen::Matrix<T, 3, 1>;
+  const Vec3 down = -up.normalized();
+  const auto horizontal = [&](const Vec3& v) { return Vec3(v - v.dot(down) * down); };
+  const T threshold = sqrt(detail::epsilon<T>());
+  const Vec3 axis(T(0), T(0), T(1));
+  Vec3 heading = horizontal(axis);
+  if (heading.norm() < threshold) {
+    // Looking down (the axis along `down`): the image's up leans forward; looking up: its down.
+    const Vec3 image_y(T(0), T(1), T(0));
+    heading = horizontal(axis.dot(down) > T(0) ? Vec3(-image_y) : image_y);
+  }
+  const Vec3 z = heading.normalized();
+  Eigen::Matrix<T, 3, 3> R;
+  R.row(0) = down.cross(z).transpose();
+  R.row(1) = down.transpose();
   R.row(2) = z.transpose();
   return R;
 }

@@ -1,8 +1,10 @@
 // fishproj — wide-angle camera geometry. BSD-3-Clause.
 /// \file
 /// The per-person pipeline of the paper, over any crop network: choose the projection, build the
-/// crop camera, warp, run the network, unproject its 2D joints through the crop camera, solve the
-/// absolute pose and rotate it into the input camera's frame.
+/// crop camera (from the person's box, or aligned to a detector's keypoints), warp, run the
+/// network, unproject its 2D joints through the crop camera, solve the absolute pose and rotate
+/// it into the input camera's frame; and the people of one image, each on its own, the failure
+/// of one and a pose the network does not see a person in listed instead of ending the others.
 ///
 /// A crop network is any type with
 /// \code
@@ -19,11 +21,14 @@
 #include <Eigen/Core>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "fishproj/pose/absolute_pose.hpp"
 #include "fishproj/pose/extent.hpp"
@@ -31,6 +36,7 @@
 #include "fishproj/warp/crop_camera.hpp"
 #include "fishproj/warp/fused_warp.hpp"
 #include "fishproj/warp/image_view.hpp"
+#include "fishproj/warp/roi.hpp"
 
 namespace fishproj {
 
@@ -63,9 +69,18 @@ struct StageTimes {
   double crop_camera_ms = 0, warp_ms = 0, network_ms = 0, solve_ms = 0;
 };
 
+/// A person to estimate: a box in the input image (its MBBA chooses the projection) and, where
+/// a detector gave the person's keypoints, the region the crop is aligned to (roi.hpp);
+/// without it the crop is the box's (make_crop_camera() of the box, the paper's rule).
+struct PersonRegion {
+  Box box;
+  std::optional<RayRoi> roi;
+};
+
 /// One person's result.
 struct PersonEstimate {
   Box box;
+  std::optional<RayRoi> roi;  ///< the region the crop was aligned to, where one was given
   Projection projection = Projection::kPinhole;
   double mbba_rad = 0;           ///< mbba() of the box in the input camera
   CropCamera<double> crop;       ///< the crop camera the network saw
@@ -80,20 +95,65 @@ struct PersonEstimate {
   Eigen::Vector3d root_mm() const { return pose.translation_cam; }
 };
 
-/// \brief Runs the pipeline for one person box of `image` (8-bit RGB, seen by `input`).
+/// \brief Runs the pipeline for one person of `image` (8-bit RGB, seen by `input`).
 ///
 /// The projection is options.projection or, unset, options.rule applied to the box's MBBA.
-/// The crop camera is make_crop_camera() with the network's crop_options(); the crop is
-/// warp_crop() of the image; the network's 2D joints and 3D offsets go to solve_absolute_pose()
-/// (every joint weighted 1; joints outside the crop are down-weighted by the solver's in-crop
-/// rule), whose joints are in the input camera frame.
-/// \throws std::invalid_argument for a box that make_crop_camera() or mbba() refuses (not
-/// finite, outside the image, outside the lens's domain), std::runtime_error when the network's
-/// output is malformed (sizes that differ, no joints) or the solve fails (with its reason).
+/// The crop camera is make_crop_camera() of region.roi where it is set, else of the box, with
+/// the network's crop_options(); the crop is warp_crop() of the image; the network's 2D joints
+/// and 3D offsets go to solve_absolute_pose() (every joint weighted 1; joints outside the crop
+/// are down-weighted by the solver's in-crop rule), whose joints are in the input camera frame.
+/// \throws std::invalid_argument for a box or region that make_crop_camera() or mbba() refuses
+/// (not finite, outside the image, outside the lens's domain), std::runtime_error when the
+/// network's output is malformed (sizes that differ, no joints, values that are not finite)
+/// or the solve fails (with its reason), and whatever the network throws.
+template <class Network, class InputCamera>
+PersonEstimate estimate_person(Network& network, const InputCamera& input,
+                               const ImageView<const std::uint8_t>& image,
+                               const PersonRegion& region, const PersonOptions& options = {});
+
+/// estimate_person() of the box alone.
 template <class Network, class InputCamera>
 PersonEstimate estimate_person(Network& network, const InputCamera& input,
                                const ImageView<const std::uint8_t>& image, const Box& box,
-                               const PersonOptions& options = {});
+                               const PersonOptions& options = {}) {
+  return estimate_person(network, input, image, PersonRegion{box, std::nullopt}, options);
+}
+
+/// Options of estimate_people().
+struct PeopleOptions {
+  PersonOptions person;
+  /// The least presence score of a pose that is kept (MediaPipe's min_pose_presence_confidence
+  /// is 0.5), in [0, 1]; poses below it are skipped.
+  double min_presence = 0.5;
+};
+
+/// A person estimate_people() left out, and why.
+struct SkippedPerson {
+  std::size_t index = 0;  ///< in the regions given
+  Box box;
+  std::string reason;
+  /// The region itself was refused (std::invalid_argument: outside the image or the lens's
+  /// domain, not finite), not a failure of the network or the solve.
+  bool bad_region = false;
+};
+
+/// The people of one image.
+struct PeopleEstimate {
+  std::vector<PersonEstimate> people;  ///< in the order of the regions given
+  std::vector<std::size_t> indices;    ///< each person's index in the regions given
+  std::vector<SkippedPerson> skipped;  ///< the others, in that order too
+};
+
+/// \brief estimate_person() for each region, each on its own: a person whose region is refused,
+/// whose network run or solve throws (whatever it throws), or whose pose has a presence below
+/// options.min_presence goes into `skipped` with the reason, and the others go on.
+/// \throws std::invalid_argument for an image that is not 8-bit RGB, or min_presence outside
+/// [0, 1] (not per person: nobody could be estimated).
+template <class Network, class InputCamera>
+PeopleEstimate estimate_people(Network& network, const InputCamera& input,
+                               const ImageView<const std::uint8_t>& image,
+                               const std::vector<PersonRegion>& regions,
+                               const PeopleOptions& options = {});
 
 // ---------------------------------------------------------------------------------------------
 
@@ -106,13 +166,15 @@ inline double elapsed_ms(std::chrono::steady_clock::time_point since) {
 
 template <class Network, class InputCamera>
 PersonEstimate estimate_person(Network& network, const InputCamera& input,
-                               const ImageView<const std::uint8_t>& image, const Box& box,
-                               const PersonOptions& options) {
+                               const ImageView<const std::uint8_t>& image,
+                               const PersonRegion& region, const PersonOptions& options) {
   using Clock = std::chrono::steady_clock;
   check_image(image, "estimate_person image");
   if (image.channels != 3) throw std::invalid_argument("estimate_person: the image must be RGB");
+  const Box& box = region.box;
   PersonEstimate out;
   out.box = box;
+  out.roi = region.roi;
   auto start = Clock::now();
   const Eigen::Vector2i image_size(image.width, image.height);
   if (!std::isfinite(box.x) || !std::isfinite(box.y) || !std::isfinite(box.width) ||
@@ -127,7 +189,9 @@ PersonEstimate estimate_person(Network& network, const InputCamera& input,
   }
   out.mbba_rad = double(mbba(input, box));
   out.projection = options.projection ? *options.projection : options.rule.choose(out.mbba_rad);
-  out.crop = make_crop_camera(input, image_size, box, out.projection, network.crop_options());
+  out.crop = region.roi
+                 ? make_crop_camera(input, *region.roi, out.projection, network.crop_options())
+                 : make_crop_camera(input, image_size, box, out.projection, network.crop_options());
   out.times.crop_camera_ms = detail::elapsed_ms(start);
 
   start = Clock::now();
@@ -145,6 +209,10 @@ PersonEstimate estimate_person(Network& network, const InputCamera& input,
                              " 3D joints and " + std::to_string(p.confidence.cols()) +
                              " confidences; they must be the same number, at least 1");
   }
+  if (!p.uv_crop.allFinite() || !p.offsets_mm.allFinite() || !p.confidence.allFinite() ||
+      !std::isfinite(p.presence)) {
+    throw std::runtime_error("the network's output is not finite");
+  }
 
   start = Clock::now();
   out.pose = solve_absolute_pose(out.crop, p.uv_crop, p.offsets_mm, options.pose);
@@ -159,6 +227,43 @@ PersonEstimate estimate_person(Network& network, const InputCamera& input,
     out.uv_input.col(j) = out.uv_valid[j] ? uv : Eigen::Vector2d::Constant(std::nan(""));
   }
   out.times.solve_ms = detail::elapsed_ms(start);
+  return out;
+}
+
+template <class Network, class InputCamera>
+PeopleEstimate estimate_people(Network& network, const InputCamera& input,
+                               const ImageView<const std::uint8_t>& image,
+                               const std::vector<PersonRegion>& regions,
+                               const PeopleOptions& options) {
+  check_image(image, "estimate_people image");
+  if (image.channels != 3) throw std::invalid_argument("estimate_people: the image must be RGB");
+  if (!(options.min_presence >= 0 && options.min_presence <= 1)) {
+    throw std::invalid_argument("estimate_people: min_presence must be in [0, 1]");
+  }
+  PeopleEstimate out;
+  for (std::size_t i = 0; i < regions.size(); ++i) {
+    const auto skip = [&](const std::string& reason, bool bad_region) {
+      out.skipped.push_back(SkippedPerson{i, regions[i].box, reason, bad_region});
+    };
+    try {
+      PersonEstimate e = estimate_person(network, input, image, regions[i], options.person);
+      if (!(e.prediction.presence >= options.min_presence)) {
+        char reason[96];
+        std::snprintf(reason, sizeof reason, "presence %.2f is below the minimum %.2f",
+                      e.prediction.presence, options.min_presence);
+        skip(reason, false);
+        continue;
+      }
+      out.people.push_back(std::move(e));
+      out.indices.push_back(i);
+    } catch (const std::invalid_argument& e) {
+      skip(e.what(), true);
+    } catch (const std::exception& e) {
+      skip(e.what(), false);
+    } catch (...) {
+      skip("the network or the solve failed with an exception that is no std::exception", false);
+    }
+  }
   return out;
 }
 

@@ -177,6 +177,44 @@ Eigen::Vector2d default_xi_alpha(const Camera& input) {
   return Eigen::Vector2d(0.0, 0.5);
 }
 
+/// \brief The output model of a crop that looks through `R_crop_cam`: the largest focal length
+/// (fx = fy) at which every one of `rays` (input camera frame) lands inside the crop,
+/// f = min(W / 2 / max|m_x|, H / 2 / max|m_y|) / (1 + margin) over their projections m by the
+/// output model at unit focal length, the principal point at the crop centre.
+/// \throws std::invalid_argument naming `who` and `what` (the rays) when the output model
+/// cannot see a ray, or none lies off the crop's centre.
+template <class T, std::size_t N>
+AnyCamera<T> fit_crop_model(const Eigen::Matrix<T, 3, 3>& R_crop_cam,
+                            const std::array<Eigen::Matrix<T, 3, 1>, N>& rays,
+                            Projection projection, const CropOptions& options,
+                            const Eigen::Vector2d& xi_alpha, const char* who, const char* what) {
+  using std::abs;
+  const auto fail = [&](const std::string& why) {
+    throw std::invalid_argument(std::string("fishproj::") + who + ": " + why);
+  };
+  const AnyCamera<T> unit = crop_model<T>(projection, T(1), T(0), T(0), xi_alpha);
+  if (!unit.params_valid()) fail("the DS output parameters (xi, alpha) are out of range");
+  T max_mx = T(0), max_my = T(0);
+  for (const Eigen::Matrix<T, 3, 1>& ray : rays) {
+    Eigen::Matrix<T, 2, 1> m;
+    if (!unit.project(Eigen::Matrix<T, 3, 1>(R_crop_cam * ray), m)) {
+      fail(std::string("the ") + std::string(short_name(projection)) + " output model cannot see " +
+           what + " (the region is too wide for it)");
+    }
+    max_mx = std::max(max_mx, T(abs(m.x())));
+    max_my = std::max(max_my, T(abs(m.y())));
+  }
+  const T half_w = T(options.width) / T(2), half_h = T(options.height) / T(2);
+  // A ray at the centre in both axes would need infinite zoom.
+  if (!(max_mx > T(0) || max_my > T(0))) fail("the region has no angular extent");
+  T f = std::numeric_limits<T>::infinity();
+  if (max_mx > T(0)) f = std::min(f, half_w / max_mx);
+  if (max_my > T(0)) f = std::min(f, half_h / max_my);
+  f /= T(1) + T(options.margin);
+  return crop_model<T>(projection, f, (T(options.width) - T(1)) / T(2),
+                       (T(options.height) - T(1)) / T(2), xi_alpha);
+}
+
 }  // namespace detail
 
 template <class InputCamera>
@@ -185,8 +223,6 @@ CropCamera<typename InputCamera::Scalar> make_crop_camera(const InputCamera& inp
                                                           const Box& box, Projection projection,
                                                           const CropOptions& options) {
   using T = typename InputCamera::Scalar;
-  using std::abs;
-  using Vec2 = Eigen::Matrix<T, 2, 1>;
   using Vec3 = Eigen::Matrix<T, 3, 1>;
   const auto fail = [](const std::string& what) {
     throw std::invalid_argument("fishproj::make_crop_camera: " + what);
@@ -218,31 +254,15 @@ CropCamera<typename InputCamera::Scalar> make_crop_camera(const InputCamera& inp
   crop.projection = projection;
   crop.R_crop_cam = look_at(center_ray, Vec3(options.up.cast<T>()));
 
-  const AnyCamera<T> unit = detail::crop_model<T>(projection, T(1), T(0), T(0), xi_alpha);
-  if (!unit.params_valid()) fail("the DS output parameters (xi, alpha) are out of range");
-  T max_mx = T(0), max_my = T(0);
-  for (const Eigen::Vector2d& side : box.side_midpoints()) {
-    Vec3 ray;
-    Vec2 m;
-    if (!input.unproject(side.cast<T>(), ray)) {
+  std::array<Vec3, 4> rays;
+  const auto sides = box.side_midpoints();
+  for (std::size_t k = 0; k < 4; ++k) {
+    if (!input.unproject(sides[k].cast<T>(), rays[k])) {
       fail("the input camera cannot unproject a side midpoint of the box");
     }
-    if (!unit.project(Vec3(crop.R_crop_cam * ray), m)) {
-      fail(std::string("the ") + std::string(short_name(projection)) +
-           " output model cannot see a side midpoint of the box (the box is too wide for it)");
-    }
-    max_mx = std::max(max_mx, T(abs(m.x())));
-    max_my = std::max(max_my, T(abs(m.y())));
   }
-  const T half_w = T(options.width) / T(2), half_h = T(options.height) / T(2);
-  // A side midpoint at the centre in both axes would need infinite zoom.
-  if (!(max_mx > T(0) || max_my > T(0))) fail("the box has no angular extent");
-  T f = std::numeric_limits<T>::infinity();
-  if (max_mx > T(0)) f = std::min(f, half_w / max_mx);
-  if (max_my > T(0)) f = std::min(f, half_h / max_my);
-  f /= T(1) + T(options.margin);
-  crop.camera = detail::crop_model<T>(projection, f, (T(options.width) - T(1)) / T(2),
-                                      (T(options.height) - T(1)) / T(2), xi_alpha);
+  crop.camera = detail::fit_crop_model(crop.R_crop_cam, rays, projection, options, xi_alpha,
+                                       "make_crop_camera", "a side midpoint of the box");
   return crop;
 }
 

@@ -1,15 +1,18 @@
 // fishproj — wide-angle camera geometry. BSD-3-Clause.
 /// \file
-/// Views for detection on wide-angle images: an equidistant-cylindrical panorama of the whole
-/// lens, or a row of pinhole views spread over the lens's horizontal field of view, each a
-/// CropCamera that warp_crop() renders from the input image; and boxes and points found in a
-/// view mapped back into input pixels through the two models.
+/// Views for detection on wide-angle images, for any orientation of the camera: equidistant-
+/// cylindrical panoramas of the whole lens (with pinhole views of the poles where it sees them),
+/// or pinhole views covering it, each a CropCamera that warp_crop() renders from the input
+/// image; and boxes and points found in a view mapped back into input pixels through the two
+/// models.
 ///
 /// A detector trained on ordinary photos expects upright, unbent people. Seen by a fisheye, a
-/// person near the rim is tilted and curved; in the panorama (EC: columns are azimuth, rows
-/// elevation, both in angle) vertical lines of the world stay vertical and straight, and in a
-/// pinhole view straight lines stay straight. Both hold for a camera whose image y axis is the
-/// world's down; for a tilted camera pass its rotation into such a level frame.
+/// person near the rim is tilted and curved, and a camera looking down or up sees its people
+/// rolled about the image centre; in the panorama (EC: columns are azimuth, rows elevation,
+/// both in angle, in the world's level frame) vertical lines of the world stay vertical and
+/// straight, and in a pinhole view rolled upright straight lines stay straight and the world's
+/// up points up. Where the world's up is not known, the views are laid out for the image's up
+/// rolled by each of a few angles.
 ///
 /// Pixel convention: pixel centres at integer coordinates (OpenCV's), in the views and in the
 /// input image alike; an image covers [-0.5, W - 0.5] x [-0.5, H - 0.5].
@@ -30,13 +33,15 @@
 #include "fishproj/camera/pinhole.hpp"
 #include "fishproj/geometry/look_at.hpp"
 #include "fishproj/warp/crop_camera.hpp"
+#include "fishproj/warp/detail/view_layout.hpp"
 
 namespace fishproj {
 
 /// The kinds of view set.
 enum class ViewSet {
-  kPanorama,  ///< one equidistant-cylindrical (EC) view of the whole lens
-  kPinhole,   ///< pinhole (PH) views side by side, level, at spread azimuths
+  kPanorama,  ///< equidistant-cylindrical (EC) views of the whole lens, and pinhole views of
+              ///< the poles where the lens sees them
+  kPinhole,   ///< pinhole (PH) views on rings of elevation covering the whole lens
 };
 
 /// Parses "panorama" or "pinhole". \throws std::invalid_argument.
@@ -50,38 +55,60 @@ inline ViewSet parse_view_set(std::string_view name) {
 /// Options of make_views().
 struct ViewOptions {
   ViewSet set = ViewSet::kPanorama;
-  /// Rotation from the input camera into the level frame (y = the world's down, z = the
-  /// horizontal direction the views are centred on): p_level = R_level_cam * p_cam. Identity
-  /// for a camera whose optical axis is horizontal and whose image is not rolled.
-  Eigen::Matrix3d R_level_cam = Eigen::Matrix3d::Identity();
+  /// The world's up direction in the input camera's frame (any non-zero length), where it is
+  /// known: the views are laid out in the level frame it defines (level_rotation()) and each is
+  /// rolled so that up points up in it (a pole view, where no direction is up, at each of
+  /// `rolls_deg`). Unset, the orientation is unknown: the view set is laid out once for each
+  /// of `rolls_deg`, with up taken as the image's up (0, -1, 0) rolled by that angle about the
+  /// optical axis (towards +x: clockwise in the image), so that a person at roll rho in the
+  /// image is upright in the views of roll rho.
+  std::optional<Eigen::Vector3d> up;
+  /// The rolls in degrees (see `up`): {0} for a detector that finds people at any roll, every
+  /// 2 x its tolerance otherwise.
+  std::vector<double> rolls_deg{0.0};
   /// Angular resolution of the views at their centres in pixels per radian; 0 takes the
   /// input's own on its optical axis (lens_pixels_per_radian()), so nothing is magnified or
   /// shrunk there.
   double pixels_per_radian = 0;
-  /// Panorama: rows reach at most this far above and below the horizon (EC stretches the
-  /// rows near the poles without limit).
+  /// Panorama: its rows reach at most this far above and below the horizon, in (0, 90) (EC
+  /// stretches the rows near the poles without limit); the lens's field beyond it is seen by a
+  /// pinhole view of each pole.
   double max_elevation_deg = 80;
   /// Pinhole: each view's horizontal and vertical field of view, in (0, 170] degrees.
   double pinhole_fov_deg = 90;
-  /// Pinhole: the least share of a view's width that its neighbour also sees, in [0, 0.9]
-  /// (a person cut by one view's border is whole in the next).
-  double pinhole_overlap = 0.25;
-  /// The lens extent is measured on a grid of about this many pixels per side.
+  /// The angular size of a person that must fit whole into at least one view, degrees; 0 takes
+  /// a quarter of the lens's field (lens_field_angle()).
+  double whole_deg = 0;
+  /// The lens's field is sampled on a grid of about this many pixels per side.
   int extent_samples = 256;
 };
 
-/// The directions a lens sees, in the level frame: azimuth atan2(x, z) and elevation
+/// The directions a lens sees, in a frame R * camera: azimuth atan2(x, z) and elevation
 /// atan2(y, sqrt(x^2 + z^2)) (y down, as EquidistantCylindrical has them), in radians.
 struct LensExtent {
   double azimuth_min = 0, azimuth_max = 0, elevation_min = 0, elevation_max = 0;
 };
 
-/// \brief The azimuth and elevation ranges of the rays of the input image's pixels on a grid
-/// of `samples` x `samples` points over the whole image (pixel centres, corners included),
-/// rotated by R_level_cam. Azimuths wrap at +-pi, so a lens that sees straight behind itself
-/// gets the full circle.
+/// \brief The unit rays (input camera frame) of the input image's pixels on a grid of
+/// `samples` x `samples` points over the whole image (pixel centres, corners included) that the
+/// camera can unproject: the lens's field as far as the sensor holds it.
 /// \throws std::invalid_argument when the size or `samples` (>= 2) is bad or no grid point
 /// can be unprojected.
+template <class InputCamera>
+std::vector<Eigen::Vector3d> lens_field_rays(const InputCamera& input,
+                                             const Eigen::Vector2i& image_size, int samples = 256);
+
+/// The lens's field of view in radians: twice the largest angle between the optical axis and
+/// a ray of lens_field_rays() (the 195 deg lens on its 1920 x 1200 sensor: 183 deg, at the
+/// corners). \throws std::invalid_argument as lens_field_rays().
+template <class InputCamera>
+double lens_field_angle(const InputCamera& input, const Eigen::Vector2i& image_size,
+                        int samples = 256);
+
+/// \brief The azimuth and elevation ranges of the rays of lens_field_rays() rotated by
+/// R_level_cam. Azimuths wrap at +-pi, so a lens that sees straight behind itself gets the
+/// full circle.
+/// \throws std::invalid_argument as lens_field_rays().
 template <class InputCamera>
 LensExtent lens_extent(const InputCamera& input, const Eigen::Vector2i& image_size,
                        const Eigen::Matrix3d& R_level_cam = Eigen::Matrix3d::Identity(),
@@ -94,15 +121,38 @@ LensExtent lens_extent(const InputCamera& input, const Eigen::Vector2i& image_si
 template <class InputCamera>
 double lens_pixels_per_radian(const InputCamera& input);
 
-/// \brief The views of `options.set` for an input image of `image_size` seen by `input`.
+/// \brief The views of `options.set` for an input image of `image_size` seen by `input`, for
+/// any orientation of the camera: every ray of the lens's field (lens_field_rays(), and the
+/// rays between its grid points) lies in at least one view, and every person of angular size
+/// w = whole_deg that lies whole on the sensor (a disc of rays of radius r = w / 2) lies whole
+/// in at least one view. Each view is a camera with square pixels, f = pixels_per_radian.
 ///
-/// Panorama: one EC camera, fx = fy = pixels_per_radian, covering the lens's azimuth range
-/// and its elevation range clipped to +-max_elevation_deg, its columns and rows laid out so
-/// that pixel -0.5 is the smallest angle. Pinhole: n square PH views of pinhole_fov_deg with
-/// f = pixels_per_radian, looking level at azimuths spread evenly over the lens's range, n the
-/// least count whose neighbours overlap by at least pinhole_overlap (one view centred in the
-/// range when the lens is narrower than a view).
-/// \throws std::invalid_argument for options out of range and where lens_extent() throws.
+/// Per frame (the level frame of `up`, or one per roll where up is unknown), with elevation e
+/// and azimuth about the frame's vertical axis. The people's centres are the rays of a grid of
+/// half the density (spacing s) whose disc of r - s lies on the sensor; a view holds one where
+/// its disc of r + s lies inside the view, which holds every person within s of it.
+///  - Panorama: EC views whose columns are azimuth and rows elevation, so that vertical lines
+///    of the world stay vertical and straight. The rows span the field's elevations, clipped to
+///    +-max_elevation_deg (E). Where the field leaves a gap in azimuth, one view covers the
+///    field's azimuths, its seam in the gap; where it does not (a lens that sees all around),
+///    two views centred half a turn apart, each 180 deg + 2 d wide, d = asin(sin(r + s) /
+///    cos e_c) the widest azimuth half-width of a person whole in the rows (e_c: the largest
+///    |e| of a centre, at most E - r). Where the field passes E, or a centre E - r - s, a
+///    pinhole view of that pole, of half field 90 deg - E + 2 (r + s), sees the rest.
+///  - Pinhole: square PH views of pinhole_fov_deg, chosen from candidates rolled upright
+///    (look_at() with the frame's up) at every 10 deg of elevation, at most 10 deg apart along
+///    each ring, and one at each pole: a greedy cover of the centres (each time the candidate
+///    that holds the most centres not yet held, the first of equals), then for each ray of the
+///    field that no chosen view sees, the candidate whose axis lies nearest it.
+/// Pole views, in which no direction is up, come at each of `rolls_deg` (known up); their
+/// image's top points towards azimuth 0 (the frame's z) at roll 0, the limit of a view at
+/// azimuth 0 tilted to the pole.
+///
+/// The layout costs tens of milliseconds (the sensor's rim is tested around every centre):
+/// make the views once per camera, not per frame.
+/// \throws std::invalid_argument for options out of range (a zero or non-finite up, w so large
+/// that the pole view would exceed 170 deg or the person would not fit into a pinhole view) and
+/// where lens_field_rays() throws.
 template <class InputCamera>
 std::vector<CropCamera<typename InputCamera::Scalar>> make_views(const InputCamera& input,
                                                                  const Eigen::Vector2i& image_size,
@@ -114,8 +164,8 @@ std::vector<CropCamera<typename InputCamera::Scalar>> make_views(const InputCame
 ///
 /// The mapping is continuous and one-to-one, so the image of the box's outline bounds the
 /// image of the box; between sample points a side's image may bulge slightly further out
-/// (2e-4 px for person boxes in the views of a 195 deg lens, tests/test_views.cpp). Points the
-/// models cannot map (outside the lens) are left out; std::nullopt when fewer than half of them
+/// (up to 0.04 px for person boxes in the views of a 195 deg lens, tests/test_views.cpp). Points
+/// the models cannot map (outside the lens) are left out; std::nullopt when fewer than half of them
 /// map, or the clipped box is empty.
 template <class T, class InputCamera>
 std::optional<Box> view_box_to_input(const CropCamera<T>& view, const InputCamera& input,
@@ -145,12 +195,12 @@ inline void check_view_options(const ViewOptions& o) {
   const auto fail = [](const std::string& what) {
     throw std::invalid_argument("fishproj::make_views: " + what);
   };
-  if (!o.R_level_cam.allFinite() ||
-      (o.R_level_cam * o.R_level_cam.transpose() - Eigen::Matrix3d::Identity())
-              .cwiseAbs()
-              .maxCoeff() > 1e-6 ||
-      std::abs(o.R_level_cam.determinant() - 1) > 1e-6) {
-    fail("R_level_cam must be a rotation");
+  if (o.up && (!o.up->allFinite() || !(o.up->norm() > 0))) {
+    fail("up must be finite and non-zero");
+  }
+  if (o.rolls_deg.empty() || std::any_of(o.rolls_deg.begin(), o.rolls_deg.end(),
+                                         [](double r) { return !std::isfinite(r); })) {
+    fail("rolls_deg must hold at least one finite roll");
   }
   if (!std::isfinite(o.pixels_per_radian) || o.pixels_per_radian < 0) {
     fail("pixels_per_radian must be finite and >= 0");
@@ -161,47 +211,37 @@ inline void check_view_options(const ViewOptions& o) {
   if (!(o.pinhole_fov_deg > 0 && o.pinhole_fov_deg <= 170)) {
     fail("pinhole_fov_deg must be in (0, 170]");
   }
-  if (!(o.pinhole_overlap >= 0 && o.pinhole_overlap <= 0.9)) {
-    fail("pinhole_overlap must be in [0, 0.9]");
-  }
-  if (o.extent_samples < 2) fail("extent_samples must be >= 2");
-}
-
-/// The pixel count that covers `angle` radians at `ppr`, at least 1.
-inline int pixels_for(double angle, double ppr) {
-  return std::max(1, int(std::ceil(angle * ppr - 1e-9)));
+  if (!(o.whole_deg >= 0 && o.whole_deg < 180)) fail("whole_deg must be in [0, 180)");
+  if (o.extent_samples < 4) fail("extent_samples must be >= 4");
 }
 
 }  // namespace detail
 
 template <class InputCamera>
+std::vector<Eigen::Vector3d> lens_field_rays(const InputCamera& input,
+                                             const Eigen::Vector2i& image_size, int samples) {
+  return detail::field_grid(input, image_size, samples).rays;
+}
+
+template <class InputCamera>
+double lens_field_angle(const InputCamera& input, const Eigen::Vector2i& image_size, int samples) {
+  double widest = 0;
+  for (const Eigen::Vector3d& r : lens_field_rays(input, image_size, samples)) {
+    widest = std::max(widest, std::atan2(std::hypot(r.x(), r.y()), r.z()));
+  }
+  return 2 * widest;
+}
+
+template <class InputCamera>
 LensExtent lens_extent(const InputCamera& input, const Eigen::Vector2i& image_size,
                        const Eigen::Matrix3d& R_level_cam, int samples) {
-  using T = typename InputCamera::Scalar;
-  if (image_size.x() <= 0 || image_size.y() <= 0) {
-    throw std::invalid_argument("fishproj::lens_extent: the image size must be positive");
-  }
-  if (samples < 2) throw std::invalid_argument("fishproj::lens_extent: samples must be >= 2");
   LensExtent e{1e300, -1e300, 1e300, -1e300};
-  bool any = false;
-  for (int j = 0; j < samples; ++j) {
-    for (int i = 0; i < samples; ++i) {
-      const double u = double(i) * (image_size.x() - 1) / (samples - 1);
-      const double v = double(j) * (image_size.y() - 1) / (samples - 1);
-      Eigen::Matrix<T, 3, 1> ray;
-      if (!input.unproject(Eigen::Matrix<T, 2, 1>(T(u), T(v)), ray)) continue;
-      const Eigen::Vector3d r = R_level_cam * ray.template cast<double>();
-      const double azimuth = std::atan2(r.x(), r.z());
-      const double elevation = std::atan2(r.y(), std::hypot(r.x(), r.z()));
-      e.azimuth_min = std::min(e.azimuth_min, azimuth);
-      e.azimuth_max = std::max(e.azimuth_max, azimuth);
-      e.elevation_min = std::min(e.elevation_min, elevation);
-      e.elevation_max = std::max(e.elevation_max, elevation);
-      any = true;
-    }
-  }
-  if (!any) {
-    throw std::invalid_argument("fishproj::lens_extent: the camera unprojects no pixel");
+  for (const Eigen::Vector3d& ray : lens_field_rays(input, image_size, samples)) {
+    const Eigen::Vector3d r = R_level_cam * ray;
+    e.azimuth_min = std::min(e.azimuth_min, detail::azimuth_of(r));
+    e.azimuth_max = std::max(e.azimuth_max, detail::azimuth_of(r));
+    e.elevation_min = std::min(e.elevation_min, detail::elevation_of(r));
+    e.elevation_max = std::max(e.elevation_max, detail::elevation_of(r));
   }
   return e;
 }
@@ -233,43 +273,57 @@ std::vector<CropCamera<typename InputCamera::Scalar>> make_views(const InputCame
   using T = typename InputCamera::Scalar;
   detail::check_view_options(options);
   const double pi = double(EIGEN_PI), deg = pi / 180;
-  const LensExtent e = lens_extent(input, image_size, options.R_level_cam, options.extent_samples);
+  const detail::FieldGrid field = detail::field_grid(input, image_size, options.extent_samples);
+  double widest = 0;  // off the axis
+  for (const Eigen::Vector3d& ray : field.rays) {
+    widest = std::max(widest, std::atan2(std::hypot(ray.x(), ray.y()), ray.z()));
+  }
+  const double whole = options.whole_deg > 0 ? options.whole_deg * deg : widest / 2;
+  const double r = whole / 2;
+  const double max_el = options.max_elevation_deg * deg;
+  const double half_fov = options.pinhole_fov_deg * deg / 2;
+  // The centres of whole people, from a coarser grid: a person whole in the field has a grid
+  // ray within the grid's spacing s of its centre whose disc of r - s is on the sensor, and a
+  // view that holds that ray's disc of r + s holds the person.
+  const detail::FieldGrid coarse =
+      detail::field_grid(input, image_size, std::max(2, options.extent_samples / 2));
+  const double margin = r + coarse.spacing;
+  if (options.set == ViewSet::kPanorama && pi / 2 - max_el + 2 * margin > 85 * deg) {
+    throw std::invalid_argument(
+        "fishproj::make_views: whole_deg is too large for max_elevation_deg (the pole views "
+        "would exceed 170 deg)");
+  }
+  if (options.set == ViewSet::kPinhole && !(half_fov > margin)) {
+    throw std::invalid_argument(
+        "fishproj::make_views: pinhole_fov_deg must exceed whole_deg (the person must fit "
+        "into a view)");
+  }
+  const std::vector<Eigen::Vector3d> deep =
+      detail::deep_rays(input, image_size, coarse.rays, std::max(0.0, r - coarse.spacing));
   const double ppr =
       options.pixels_per_radian > 0 ? options.pixels_per_radian : lens_pixels_per_radian(input);
-  std::vector<CropCamera<T>> views;
-  if (options.set == ViewSet::kPanorama) {
-    const double max_el = options.max_elevation_deg * deg;
-    const double el_min = std::max(e.elevation_min, -max_el);
-    const double el_max = std::min(e.elevation_max, max_el);
-    CropCamera<T> view;
-    view.projection = Projection::kEquidistantCylindrical;
-    view.R_crop_cam = options.R_level_cam.cast<T>();
-    view.width = detail::pixels_for(e.azimuth_max - e.azimuth_min, ppr);
-    view.height = detail::pixels_for(el_max - el_min, ppr);
-    // u = f * azimuth + cx with u = -0.5 at the smallest azimuth; the same for the rows.
-    view.camera = EquidistantCylindrical<T>(Eigen::Matrix<T, 4, 1>(
-        T(ppr), T(ppr), T(-0.5 - ppr * e.azimuth_min), T(-0.5 - ppr * el_min)));
-    views.push_back(view);
-    return views;
+  // Each frame with the rolls of its pole views.
+  std::vector<std::pair<Eigen::Matrix3d, std::vector<double>>> frames;
+  std::vector<double> rolls;
+  for (const double roll : options.rolls_deg) rolls.push_back(roll * deg);
+  if (options.up) {
+    frames.emplace_back(level_rotation(*options.up), rolls);
+  } else {
+    for (const double roll : rolls) {
+      frames.emplace_back(detail::roll_rotation(roll), std::vector<double>{0.0});
+    }
   }
-  const double fov = options.pinhole_fov_deg * deg;
-  const double span = e.azimuth_max - e.azimuth_min;
-  const double step = fov * (1 - options.pinhole_overlap);
-  const int n = span <= fov ? 1 : int(std::ceil((span - fov) / step - 1e-9)) + 1;
-  const double spacing = n > 1 ? (span - fov) / (n - 1) : 0.0;
-  const double first = n > 1 ? e.azimuth_min + fov / 2 : (e.azimuth_min + e.azimuth_max) / 2;
-  const int size = detail::pixels_for(2 * std::tan(fov / 2), ppr);
-  const T c = (T(size) - T(1)) / T(2);
-  for (int i = 0; i < n; ++i) {
-    const double azimuth = first + i * spacing;
-    CropCamera<T> view;
-    view.projection = Projection::kPinhole;
-    view.width = view.height = size;
-    view.camera = Pinhole<T>(Eigen::Matrix<T, 4, 1>(T(ppr), T(ppr), c, c));
-    const Eigen::Matrix3d R_view_level =
-        look_at(Eigen::Vector3d(std::sin(azimuth), 0, std::cos(azimuth)));
-    view.R_crop_cam = (R_view_level * options.R_level_cam).cast<T>();
-    views.push_back(view);
+  std::vector<CropCamera<T>> views;
+  for (const auto& [R, pole_rolls] : frames) {
+    detail::FrameField f;
+    f.deep_margin = margin;
+    for (const Eigen::Vector3d& ray : field.rays) f.rays.push_back(R * ray);
+    for (const Eigen::Vector3d& ray : deep) f.deep.push_back(R * ray);
+    if (options.set == ViewSet::kPanorama) {
+      detail::panorama_views<T>(f, R, r, field.spacing, ppr, max_el, pole_rolls, views);
+    } else {
+      detail::pinhole_views<T>(f, R, ppr, half_fov, pole_rolls, views);
+    }
   }
   return views;
 }
