@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# Sets up, builds fishproj's examples and runs the main job on its embedded default: the people
-# found by BlazePose's person detector through pinhole views of the lens and their absolute 3D
-# poses with BlazePose on the sample fisheye image (made from opencv-doc's basketball1.png and the
-# committed camera of examples/data/sample/): out/poses.json and the overlay picture
-# out/overlay.png. Then the sample stream (40 frames of opencv-doc's vtest.avi re-rendered into the
+# Sets up, builds fishproj's examples and runs the main job on its embedded defaults: the people
+# found by BlazePose's person detector through the panorama of the lens and their absolute 3D
+# poses with BlazePose, on the two sample fisheye images (made from opencv-doc's photos with the
+# committed cameras of examples/data/sample/): the level one (basketball1.png, --tilt 0):
+# out/poses.json and the overlay picture out/overlay.png; the ceiling one (basketball2.png seen by
+# a lens looking straight down, --tilt 90): out/poses_ceiling.json and out/overlay_ceiling.png.
+# Then the sample stream (40 frames of opencv-doc's vtest.avi re-rendered into the
 # lens looking 20 degrees down; its people, small and seen from above, are found by OpenCV's HOG
 # detector through a panorama), on all cores: out/stream.jsonl (a JSON line per frame) and the
 # overlay video out/stream_overlay.mp4. Then the synthetic projection study (table on the terminal,
@@ -20,8 +22,11 @@ cmake --build build -j "$(nproc)" --target fishproj_make_sample fishproj_pose fi
 mkdir -p out
 ./build/examples/fishproj_make_sample --out out/sample
 ./build/examples/fishproj_pose --image out/sample/basketball_ds.png \
-  --camera examples/data/sample/camera.json --detect blazepose --views pinhole \
+  --camera examples/data/sample/camera.json --detect blazepose --tilt 0 \
   --out out/poses.json --overlay out/overlay.png --verbose
+./build/examples/fishproj_pose --image out/sample/ceiling_ds.png \
+  --camera examples/data/sample/ceiling_camera.json --detect blazepose --tilt 90 \
+  --out out/poses_ceiling.json --overlay out/overlay_ceiling.png --verbose
 ./build/examples/fishproj_make_sample --video out/sample/vtest_ds.avi --frames 40
 ./build/examples/fishproj_pose --video out/sample/vtest_ds.avi \
   --camera examples/data/sample/camera.json --detect hog --tilt 20 \
