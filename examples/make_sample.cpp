@@ -247,8 +247,11 @@ void experiment(const cv::Mat& rgb, const std::string& model_dir, const std::str
 void rolled_experiment(const cv::Mat& rgb, const std::string& model_dir, const std::string& variant,
                        fishproj::AntiAlias anti_alias, const std::string& table_path) {
   namespace consistency = fishproj::examples::consistency;
-  fishproj::examples::BlazePoseNetwork net(model_dir, variant);
-  const fishproj::examples::BlazePoseDetector detector(model_dir + "/blazepose_detector.onnx");
+  // The default runtime (XNNPACK where built; within 1e-4 of OpenCV DNN's outputs).
+  const auto runtime = fishproj::examples::default_runtime();
+  fishproj::examples::BlazePoseNetwork net(model_dir, variant, runtime);
+  const fishproj::examples::BlazePoseDetector detector(model_dir + "/blazepose_detector.onnx", {},
+                                                       runtime);
   const auto photo = fishproj::interop::view<const std::uint8_t>(rgb);
   const fishproj::PersonEstimate ref = consistency::reference(net, photo);
   // The detector on the photo: its best detection is the full-view person (checked).
@@ -401,7 +404,9 @@ void detection_study(const cv::Mat& rgb, const cv::Mat& ceiling_rgb, const std::
     }
     scenes.push_back(s);
   }
-  const ex::BlazePoseDetector blazepose(model_dir + "/blazepose_detector.onnx");
+  // BlazePose's detector in the default runtime (XNNPACK where built), as fishproj_pose runs it.
+  const ex::BlazePoseDetector blazepose(model_dir + "/blazepose_detector.onnx", {},
+                                        ex::default_runtime());
   const ex::HogDetector hog;
   struct Merge {
     const char* name;
