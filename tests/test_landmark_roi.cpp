@@ -42,7 +42,8 @@ TEST(LandmarkRoi, StandingPeopleAllAroundTheCamera) {
   std::uniform_real_distribution<double> u(-1, 1), dist(1500, 6000);
   int checked = 0;
   for (int k = 0; k < 300; ++k) {
-    const Eigen::Vector3d up = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
+    const double ux = u(rng), uy = u(rng), uz = u(rng);
+    const Eigen::Vector3d up = Eigen::Vector3d(ux, uy, uz).normalized();
     // Directions with off-axis angles spread over [0, 160] degrees.
     const double off = 160 * kDeg * (k / 299.0), around = 2 * kPi * u(rng);
     const Eigen::Vector3d dir(std::sin(off) * std::cos(around), std::sin(off) * std::sin(around),
@@ -110,8 +111,10 @@ TEST(LandmarkRoi, RotationInvariance) {
   ASSERT_TRUE(roi);
   std::normal_distribution<double> g(0, 1);
   for (int k = 0; k < 20; ++k) {
+    double q[4];
+    for (double& x : q) x = g(rng);
     const Eigen::Matrix3d R =
-        Eigen::Quaterniond(g(rng), g(rng), g(rng), g(rng)).normalized().toRotationMatrix();
+        Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
     const auto turned = roi_from_landmarks(R * joints, LandmarkRoiOptions::h36m());
     ASSERT_TRUE(turned);
     EXPECT_LT(angle_between(turned->center, Eigen::Vector3d(R * roi->center)), 1e-12);

@@ -408,7 +408,8 @@ std::vector<std::vector<Seen>> render(const Crossing& c, const Noise& noise, uns
       const Eigen::Vector3d r = seen.input.root_ray;
       const Eigen::Vector3d e1 = r.unitOrthogonal(), e2 = r.cross(e1);
       const double sigma = noise.ray_sigma_deg * kDeg;
-      seen.input.root_ray = (r + sigma * gauss(rng) * e1 + sigma * gauss(rng) * e2).normalized();
+      const double g1 = gauss(rng), g2 = gauss(rng);
+      seen.input.root_ray = (r + sigma * g1 * e1 + sigma * g2 * e2).normalized();
       seen.input.distance *= std::exp(noise.distance_sigma * gauss(rng));
       Box& b = seen.input.box;
       const double dx0 = noise.box_sigma * b.width * gauss(rng),
@@ -422,7 +423,8 @@ std::vector<std::vector<Seen>> render(const Crossing& c, const Noise& noise, uns
     if (uniform(rng) < noise.false_detection) {
       // A box somewhere on the lens's image.
       for (;;) {
-        const Eigen::Vector2d q(uniform(rng) * (size.x() - 1), uniform(rng) * (size.y() - 1));
+        const double qx = uniform(rng), qy = uniform(rng);
+        const Eigen::Vector2d q(qx * (size.x() - 1), qy * (size.y() - 1));
         Eigen::Vector3d ray;
         if (!camera.unproject(q, ray)) continue;
         Seen fake{

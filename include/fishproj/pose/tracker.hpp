@@ -69,20 +69,24 @@
 ///
 /// | association | clean | real | noisy | heavy |
 /// |---|---:|---:|---:|---:|
-/// | ray angle, no prediction | 14 | 15 | 23 | 31 |
-/// | ray angle, predicted | 2 | 5 | 12 | 33 |
-/// | ray angle, predicted, recent first | 0 | 4 | 8 | 27 |
-/// | ray likelihood, predicted | 0 | 1 | 15 | 34 |
-/// | ray and distance likelihood, predicted (default) | 0 | 0 | 3 | 37 |
-/// | box overlap | 25 | 24 | 26 | 28 |
+/// | ray angle, no prediction | 14 | 14 | 21 | 31 |
+/// | ray angle, predicted | 2 | 4 | 12 | 39 |
+/// | ray angle, predicted, recent first | 0 | 3 | 10 | 30 |
+/// | ray likelihood, predicted | 0 | 0 | 13 | 41 |
+/// | ray and distance likelihood, predicted (default) | 0 | 0 | 2 | 41 |
+/// | box overlap | 25 | 24 | 26 | 26 |
 /// | box overlap, recent first | 0 | 4 | 14 | 15 |
-/// | ray angle and overlap, predicted | 0 | 4 | 7 | 23 |
-/// | ray and distance likelihood and overlap, predicted | 0 | 4 | 6 | 30 |
+/// | ray angle and overlap, predicted | 0 | 4 | 6 | 24 |
+/// | ray and distance likelihood and overlap, predicted | 0 | 4 | 6 | 25 |
 ///
 /// Noise per detection (ray, box side, distance, misses, false detections): real 0.3°, 3 %,
 /// 5 %, 5 %, 2 % (0.3° is 3 px of a 1920 x 1200 fisheye); noisy 1°, 5 %, 10 %, 10 %, 5 %;
-/// heavy 2.5°, 10 %, 20 %, 20 %, 10 %. Under heavy noise the velocities are noise and box
-/// overlap keeps more ids; without distances (NaN) the default is the ray likelihood row.
+/// heavy 2.5°, 10 %, 20 %, 20 %, 10 %. Under heavy noise the velocities are mostly noise, the
+/// predictions mislead, and box overlap (recent first) keeps ids best; without distances
+/// (NaN) the default is the ray likelihood row. The neighbours of the default's parameters
+/// (velocity weight 0.25 and 1, ray noise 0.3° and 3°, drift 3 and 30°/s, distance noise 0.03
+/// and 0.3, gate 5° and 20°) swap in 0 to 1 runs of 50 on the real sequences and 2 to 12 on
+/// the noisy ones.
 #pragma once
 
 #include <Eigen/Core>
