@@ -5,9 +5,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 #include <stdexcept>
@@ -211,6 +213,148 @@ TEST(Stream, VideoFramesAndTimes) {
     }
     EXPECT_EQ(n, want);
   }
+}
+
+/// An MJPG AVI written by OpenCV, 20 frames of 64 x 48 at 10 frames/s, frame i flat grey 12 i,
+/// and its frames' chunks in the file (from the AVI index, 'idx1').
+struct Avi {
+  fs::path path;
+  std::string bytes;
+  struct Chunk {
+    std::size_t header, data, size;  // positions in the file of the chunk and its data
+    std::size_t index_entry;         // of its idx1 entry
+  };
+  std::vector<Chunk> frames;
+
+  explicit Avi(const fs::path& p) : path(p) {
+    {
+      cv::VideoWriter w(p.string(), cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10,
+                        cv::Size(64, 48));
+      for (int i = 0; i < 20; ++i) w.write(cv::Mat(48, 64, CV_8UC3, cv::Scalar::all(12.0 * i)));
+    }
+    std::ifstream in(p, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    const auto u32 = [&](std::size_t at) {
+      return std::size_t(std::uint8_t(bytes[at])) | std::size_t(std::uint8_t(bytes[at + 1])) << 8 |
+             std::size_t(std::uint8_t(bytes[at + 2])) << 16 |
+             std::size_t(std::uint8_t(bytes[at + 3])) << 24;
+    };
+    const std::size_t movi = bytes.find("movi"), idx1 = bytes.rfind("idx1");
+    const std::size_t entries = u32(idx1 + 4) / 16;
+    for (std::size_t e = 0; e < entries; ++e) {
+      const std::size_t entry = idx1 + 8 + 16 * e;
+      if (bytes.compare(entry, 4, "00dc") != 0) continue;
+      const std::size_t header = movi + u32(entry + 8);  // offsets from the 'movi' list's type
+      frames.push_back({header, header + 8, u32(entry + 12), entry});
+    }
+  }
+  /// Frame k's JPEG overwritten with bytes that are no JPEG (its size kept).
+  void corrupt(int k) {
+    const Chunk& c = frames[std::size_t(k)];
+    bytes.replace(c.data, c.size, c.size, char(0x55));
+  }
+  /// Frame k marked dropped, as AVI writers do: an empty chunk (its bytes zeroed).
+  void drop(int k) {
+    const Chunk& c = frames[std::size_t(k)];
+    for (std::size_t at : {c.header + 4, c.index_entry + 12}) bytes.replace(at, 4, 4, '\0');
+    bytes.replace(c.data, c.size, c.size, '\0');
+  }
+  void save() const { std::ofstream(path, std::ios::binary) << bytes; }
+};
+
+/// The lines run_stream() makes of a video, the per-frame work reading each frame's grey value.
+std::vector<nlohmann::json> stream_lines(stream::VideoSource& source, std::string* log = nullptr) {
+  std::vector<nlohmann::json> lines;
+  std::FILE* out = std::tmpfile();
+  stream::Progress progress(source.size(), false, out);
+  const auto process = [](const stream::Frame& f) {
+    stream::FrameResult r;
+    r.json["value"] = int(f.bgr.at<cv::Vec3b>(20, 30)[1]);
+    return r;
+  };
+  stream::run_stream(
+      source, process,
+      [&](const stream::FrameResult& r) { lines.push_back(stream::frame_line(r)); }, 2, &progress);
+  std::rewind(out);
+  std::string text;
+  for (int c; (c = std::fgetc(out)) != EOF;) text += char(c);
+  std::fclose(out);
+  if (log) *log = text;
+  return lines;
+}
+
+/// An MJPG video with corrupt frames (the first and one in the middle): each is an error line,
+/// reported, and the frames after it are still read and processed, with their own times.
+TEST(Stream, CorruptFramesAreErrorsAndTheVideoGoesOn) {
+  Avi avi(fresh_dir("video_corrupt") / "corrupt.avi");
+  ASSERT_EQ(avi.frames.size(), 20u);
+  avi.corrupt(0);
+  avi.corrupt(10);
+  avi.save();
+  stream::VideoSource source(avi.path.string());
+  EXPECT_EQ(source.size(), 20u);
+  std::string log;
+  const auto lines = stream_lines(source, &log);
+  ASSERT_EQ(lines.size(), 20u);
+  for (std::size_t i = 0; i < 20; ++i) {
+    EXPECT_EQ(lines[i]["frame"], i);
+    EXPECT_NEAR(lines[i]["time_s"].get<double>(), double(i) / 10, 1e-9) << i;
+    if (i == 0 || i == 10) {
+      EXPECT_EQ(lines[i]["error"], "cannot decode the frame (OpenCV's read failed)") << i;
+      EXPECT_NE(
+          log.find("frame " + std::to_string(i) + " (" + avi.path.string() + "): cannot decode"),
+          std::string::npos)
+          << log;
+    } else {
+      ASSERT_FALSE(lines[i].contains("error")) << i;
+      EXPECT_NEAR(lines[i]["value"].get<int>(), 12.0 * double(i), 4.0) << i;  // MJPG is lossy
+    }
+  }
+}
+
+/// A frame the AVI marks dropped (an empty chunk) is no error: the next frame comes at its own
+/// time, the container's (11 / 10 s for the frame after the 11th), not index / frame rate.
+TEST(Stream, TimesComeFromTheContainer) {
+  Avi avi(fresh_dir("video_dropped") / "dropped.avi");
+  avi.drop(10);
+  avi.save();
+  stream::VideoSource source(avi.path.string());
+  const auto lines = stream_lines(source);
+  ASSERT_EQ(lines.size(), 19u);
+  for (std::size_t i = 0; i < 19; ++i) {
+    ASSERT_FALSE(lines[i].contains("error")) << i;
+    const double container_frame = i < 10 ? double(i) : double(i + 1);
+    EXPECT_NEAR(lines[i]["time_s"].get<double>(), container_frame / 10, 1e-9) << i;
+    EXPECT_NEAR(lines[i]["value"].get<int>(), 12.0 * container_frame, 4.0) << i;
+  }
+}
+
+/// More failed reads in a row than the limit end the stream, with the failures reported and the
+/// last one saying so, since the video announces more frames; within the limit it goes on.
+TEST(Stream, TooManyFailuresInARowEndTheStream) {
+  Avi avi(fresh_dir("video_failures") / "failures.avi");
+  for (int k = 5; k < 10; ++k) avi.corrupt(k);
+  avi.save();
+  {
+    stream::VideoSource source(avi.path.string(), 0, 3);
+    const auto lines = stream_lines(source);
+    ASSERT_EQ(lines.size(), 8u);
+    for (std::size_t i = 5; i < 8; ++i) ASSERT_TRUE(lines[i].contains("error")) << i;
+    EXPECT_EQ(lines[7]["error"],
+              "cannot decode the frame (OpenCV's read failed); 3 reads in a row failed, the "
+              "stream stops here (the video announces 20 frames)");
+    // The failures' times go on a frame period apart after the last frame read.
+    EXPECT_NEAR(lines[7]["time_s"].get<double>(), 0.7, 1e-9);
+  }
+  stream::VideoSource source(avi.path.string(), 0, 6);
+  const auto lines = stream_lines(source);
+  ASSERT_EQ(lines.size(), 20u);
+  for (std::size_t i = 0; i < 20; ++i) {
+    EXPECT_EQ(lines[i].contains("error"), i >= 5 && i < 10) << i;
+    EXPECT_NEAR(lines[i]["time_s"].get<double>(), double(i) / 10, 1e-9) << i;
+  }
+  EXPECT_NEAR(lines[10]["value"].get<int>(), 120, 4.0);
+  EXPECT_THROW(stream::VideoSource(avi.path.string(), 0, 0), std::invalid_argument);
 }
 
 /// On a terminal the bar is redrawn in place ("\r", the bar, the count, frames/s); in a log

@@ -7,8 +7,9 @@
 /// run_stream() is a tbb::parallel_pipeline of three stages: a serial in-order reader (one
 /// thread decodes the video or reads the files, in order), the per-frame work in parallel, and
 /// a serial in-order writer that sees the results in frame order whatever order they finished
-/// in. At most 2 x threads frames are in flight. A frame that cannot be read, or whose work
-/// throws, becomes a result with an error and the stream goes on; an error of the reader
+/// in. At most 2 x threads frames are in flight. A frame that cannot be read or decoded, or
+/// whose work throws, becomes a result with an error and the stream goes on (a video's reader
+/// gives up after VideoSource::kMaxFailuresInARow failed reads in a row); an error of the reader
 /// itself (no such video) or of the writer ends it.
 ///
 /// Per-thread state (cv::dnn::Net is not thread-safe) belongs in the per-frame function, e.g. a
@@ -21,10 +22,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -85,44 +88,81 @@ class FrameSource {
   virtual double fps() const = 0;
 };
 
-/// The frames of a video file through cv::VideoCapture; time_s = index / the container's
-/// frame rate (0 where it has none). The end of the decodable frames ends the stream.
+/// \brief The frames of a video file through cv::VideoCapture (FFmpeg where OpenCV has it).
+///
+/// time_s is the container's timestamp of the frame (CAP_PROP_POS_MSEC with FFmpeg, which
+/// reads it off the frame's presentation time: a frame the container leaves out, as AVI marks a
+/// dropped one, leaves a gap in the times); index / the container's frame rate where the frame
+/// has none or another back-end reads the video. `index` counts the stream's frames, read or
+/// not.
+///
+/// A read that fails (a frame that cannot be decoded) becomes a frame with an error, and the
+/// stream goes on, as long as a frame decodes within `max_failures` reads in a row (30 by
+/// default); such a frame's time lies between its neighbours'. Failed reads that no decoded
+/// frame follows are the end of the video, not errors, unless the container announced more
+/// frames than were read by then: those reads are reported as errors, the last one saying that
+/// the stream stops there.
 class VideoSource : public FrameSource {
  public:
+  /// The failed reads in a row after which the stream ends.
+  static constexpr int kMaxFailuresInARow = 30;
+
   /// At most `max_frames` frames (0: all). \throws std::runtime_error for a missing file or
-  /// one OpenCV cannot decode a first frame of.
-  explicit VideoSource(const std::string& path, std::size_t max_frames = 0)
-      : path_(path), max_(max_frames) {
+  /// one OpenCV cannot decode a first frame of within `max_failures` reads; std::invalid_argument
+  /// for `max_failures` < 1.
+  explicit VideoSource(const std::string& path, std::size_t max_frames = 0,
+                       int max_failures = kMaxFailuresInARow)
+      : path_(path), max_(max_frames), max_failures_(max_failures) {
+    if (max_failures_ < 1) throw std::invalid_argument("VideoSource: max_failures must be >= 1");
     if (!std::filesystem::is_regular_file(path)) {
       throw std::runtime_error("cannot read video '" + path + "': no such file");
     }
     // FFmpeg where OpenCV has it: the other back-ends log their own errors on a non-video.
     const int api =
         cv::videoio_registry::hasBackend(cv::CAP_FFMPEG) ? int(cv::CAP_FFMPEG) : int(cv::CAP_ANY);
-    if (!capture_.open(path, api) || !capture_.read(first_) || first_.empty()) {
+    if (!capture_.open(path, api)) {
       throw std::runtime_error("cannot read video '" + path + "': OpenCV decodes no frame of it");
     }
+    // Only FFmpeg's CAP_PROP_POS_MSEC is the frame's own time (OpenCV's MJPEG reader gives the
+    // next frame's).
+    timestamps_ = capture_.getBackendName() == "FFMPEG";
     fps_ = capture_.get(cv::CAP_PROP_FPS);
     if (!(fps_ > 0 && fps_ < 1e4)) fps_ = 0;
     const double count = capture_.get(cv::CAP_PROP_FRAME_COUNT);
-    count_ = count > 0 && count < 1e9 ? std::size_t(count) : 0;
+    announced_ = count > 0 && count < 1e9 ? std::size_t(count) : 0;
+    count_ = announced_;
     if (max_ > 0) count_ = count_ > 0 ? std::min(count_, max_) : max_;
+    if (!read_ahead() || held_.empty()) {
+      throw std::runtime_error("cannot read video '" + path + "': OpenCV decodes no frame of it");
+    }
   }
 
   bool next(Frame& frame) override {
     if (max_ > 0 && index_ >= max_) return false;
-    cv::Mat bgr;
-    if (index_ == 0) {
-      bgr = first_;
-      first_.release();
-    } else if (!capture_.read(bgr) || bgr.empty()) {
-      return false;
-    }
+    if (pending_ == 0 && held_.empty() && (stop_ || !read_ahead())) return false;
     frame.index = index_;
-    frame.time_s = fps_ > 0 ? double(index_) / fps_ : 0.0;
     frame.source = path_;
-    frame.bgr = bgr;
+    if (pending_ > 0) {
+      // The failed reads before the held frame (or before the end), in order.
+      ++failed_;
+      --pending_;
+      frame.bgr.release();
+      frame.time_s = failed_time(failed_);
+      frame.error = "cannot decode the frame (OpenCV's read failed)";
+      if (stop_ && pending_ == 0) {
+        frame.error += "; " + std::to_string(failed_) +
+                       " reads in a row failed, the stream stops here (the video announces " +
+                       std::to_string(announced_) + " frames)";
+      }
+      ++index_;
+      return true;
+    }
+    frame.bgr = held_;
+    held_.release();
+    frame.time_s = std::isnan(held_time_) ? index_time(index_) : held_time_;
     frame.error.clear();
+    last_time_ = frame.time_s;
+    failed_ = 0;
     ++index_;
     return true;
   }
@@ -130,12 +170,76 @@ class VideoSource : public FrameSource {
   double fps() const override { return fps_ > 0 ? fps_ : 10.0; }
 
  private:
+  /// Reads up to the next decodable frame into held_, counting the failed reads before it in
+  /// pending_. False at the end; where the container announced more frames, the failed reads
+  /// are kept as pending errors and the stream stops after them.
+  bool read_ahead() {
+    for (int failures = 0;;) {
+      cv::Mat bgr;
+      if (capture_.read(bgr) && !bgr.empty()) {
+        held_ = bgr;
+        held_time_ = container_time();
+        pending_ = failures;
+        run_ = failures;
+        return true;
+      }
+      if (++failures >= max_failures_) {
+        if (announced_ > 0 && index_ + std::size_t(failures) < announced_) {
+          pending_ = failures;
+          run_ = failures;
+          held_time_ = std::numeric_limits<double>::quiet_NaN();
+          stop_ = true;
+          return true;
+        }
+        return false;
+      }
+    }
+  }
+
+  /// The frame just read's container time in seconds, NaN where it has none.
+  double container_time() {
+    if (!timestamps_) return std::numeric_limits<double>::quiet_NaN();
+    const double ms = capture_.get(cv::CAP_PROP_POS_MSEC);
+    // FFmpeg gives 0 for a frame without a timestamp: only the first frame's time may be 0.
+    if (!std::isfinite(ms) || ms < 0 || (ms == 0 && decoded_ > 0)) {
+      ++decoded_;
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+    ++decoded_;
+    return ms / 1000;
+  }
+
+  double index_time(std::size_t index) const { return fps_ > 0 ? double(index) / fps_ : 0.0; }
+
+  /// The time of the k-th (from 1) of the run_ failed reads after the last frame: evenly
+  /// between the last frame's time and the next one's, or a frame period apart after the last.
+  double failed_time(std::size_t k) const {
+    const double period = fps_ > 0 ? 1.0 / fps_ : 0.0;
+    const bool have_last = !std::isnan(last_time_);
+    const bool have_next = !stop_ && !held_.empty() && !std::isnan(held_time_);
+    if (have_last && have_next) {
+      return last_time_ + double(k) * (held_time_ - last_time_) / double(run_ + 1);
+    }
+    if (have_last) return last_time_ + double(k) * period;
+    if (have_next) return std::max(0.0, held_time_ - double(run_ + 1 - k) * period);
+    return index_time(index_);
+  }
+
   std::string path_;
   std::size_t max_;
+  int max_failures_;
   cv::VideoCapture capture_;
-  cv::Mat first_;
+  bool timestamps_ = false;
   double fps_ = 0;
-  std::size_t count_ = 0, index_ = 0;
+  std::size_t count_ = 0, announced_ = 0, index_ = 0;
+  cv::Mat held_;  ///< the next decoded frame
+  double held_time_ = std::numeric_limits<double>::quiet_NaN();
+  double last_time_ = std::numeric_limits<double>::quiet_NaN();  ///< of the last decoded frame
+  int pending_ = 0;         ///< failed reads before held_ not handed on yet
+  int run_ = 0;             ///< failed reads before held_ in all
+  std::size_t failed_ = 0;  ///< failed reads handed on since the last decoded frame
+  std::size_t decoded_ = 0;
+  bool stop_ = false;  ///< the failed reads end the stream
 };
 
 /// The files of a folder in the order of their names, one frame each (cv::imread; a file it
