@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <fishproj/pose/assignment.hpp>
 #include <fishproj/pose/detect_schedule.hpp>
+#include <fishproj/pose/landmark_roi.hpp>
 #include <fishproj/pose/tracker.hpp>
 #include <limits>
 #include <map>
@@ -170,26 +171,33 @@ TEST(Tracker, PredictionFollowsFastPeople) {
   }
 }
 
-/// People found in a track's own crop continue it whatever the gate; a detection of the same
-/// person is a duplicate of that track; a detection elsewhere is matched to a lost track or
-/// starts one.
+/// People found in a track's own crop continue it; a detection of the same person is a
+/// duplicate of that track; a detection elsewhere is matched to a lost track or starts one; a
+/// person a crop finds outside its track's gate (the crop drifted) is taken as detected.
 TEST(Tracker, CropsContinueTheirTracksAndDetectionsOfThemAreDuplicates) {
   Tracker tracker;
   tracker.update({person_at(-30, 0), person_at(30, 0)}, 0.0);
-  // Track 0 jumps 25 degrees in its own crop (beyond the gate): still track 0.
-  auto a = tracker.update({person_at(-5, 0, 0), person_at(30.5, 0, 1), person_at(-5.5, 0.3)}, 0.1);
+  auto a =
+      tracker.update({person_at(-26, 0, 0), person_at(30.5, 0, 1), person_at(-26.3, 0.3)}, 0.1);
   EXPECT_EQ(ids(a), (std::vector<int>{0, 1, 0}));
-  EXPECT_FALSE(a[0].duplicate);
+  EXPECT_FALSE(a[0].duplicate || a[1].duplicate);
   EXPECT_TRUE(a[2].duplicate);  // the detector found person 0 again
   // Track 1's crop loses its person; the detector finds it a little on: track 1 again.
-  a = tracker.update({person_at(-5, 0, 0), person_at(32, 0)}, 0.2);
+  a = tracker.update({person_at(-22, 0, 0), person_at(31, 0)}, 0.2);
   EXPECT_EQ(ids(a), (std::vector<int>{0, 1}));
   EXPECT_FALSE(a[1].duplicate || a[1].new_track);
-  // A second person for one crop is a duplicate; a crop naming a dropped track is a detection.
-  a = tracker.update({person_at(-5, 0, 0), person_at(-5.2, 0, 0), person_at(60, 0, 99)}, 0.3);
+  // A second person for one crop is a duplicate (the one further from the prediction); a crop
+  // naming a track that does not exist is a detection.
+  a = tracker.update({person_at(-17, 0, 0), person_at(-18, 0, 0), person_at(60, 0, 99)}, 0.3);
   EXPECT_EQ(ids(a), (std::vector<int>{0, 0, 2}));
-  EXPECT_TRUE(a[1].duplicate);
+  EXPECT_TRUE(a[0].duplicate);
+  EXPECT_FALSE(a[1].duplicate);
   EXPECT_TRUE(a[2].new_track);
+  // Track 0's crop finds someone 25 degrees from where track 0 is expected: a new person.
+  a = tracker.update({person_at(11, 0, 0)}, 0.4);
+  EXPECT_EQ(a[0].track_id, 3);
+  EXPECT_TRUE(a[0].new_track);
+  EXPECT_EQ(tracker.find(0)->missed, 1);
 }
 
 /// Two crops that drift onto one person: the track whose prediction is further off yields and
@@ -233,6 +241,22 @@ TEST(Tracker, TracksOnOnePersonAreMergedAndTheOtherCanComeBack) {
   EXPECT_EQ(tracker.find(1), nullptr);
 }
 
+/// Two crops that find two people on nearly one ray, one 2.5 m and the other 4.5 m away, are
+/// not merged: the distances tell them apart. At one distance they would be.
+TEST(Tracker, PeopleOnOneRayAtTwoDistancesAreNotMerged) {
+  for (const double far : {4500.0, 2600.0}) {
+    Tracker tracker;
+    TrackInput a = person_at(-5, 0), b = person_at(5, 0);
+    a.distance = 2500, b.distance = far;
+    tracker.update({a, b}, 0.0);
+    a = person_at(-0.5, 0, 0), b = person_at(0.5, 0, 1);
+    a.distance = 2500, b.distance = far;
+    const auto got = tracker.update({a, b}, 0.1);
+    EXPECT_EQ(ids(got), (std::vector<int>{0, far > 3000 ? 1 : 0})) << far;
+    EXPECT_EQ(got[1].duplicate, far < 3000) << far;
+  }
+}
+
 /// A person who leaves the view and comes back: within max_missed_frames, where the track
 /// expects it, the same id; after that, or far from where it is expected, a new one.
 TEST(Tracker, PersonWhoLeavesAndComesBack) {
@@ -274,6 +298,8 @@ TEST(Tracker, BadOptionsThrow) {
   EXPECT_THROW(Tracker(with([](TrackerOptions& o) { o.velocity_weight = 0; })),
                std::invalid_argument);
   EXPECT_THROW(Tracker(with([](TrackerOptions& o) { o.max_missed_frames = -1; })),
+               std::invalid_argument);
+  EXPECT_THROW(Tracker(with([](TrackerOptions& o) { o.crop_drift_margin = -1; })),
                std::invalid_argument);
 }
 
@@ -333,6 +359,7 @@ const std::vector<Noise>& noises() {
 struct Seen {
   TrackInput input;
   int who;
+  double roi_radius = 0;  ///< roi_from_landmarks() of the person's joints (0: a false one)
 };
 
 /// The frames of a crossing at 10 frames/s, 5 s: each person seen where its pelvis projects
@@ -356,6 +383,7 @@ std::vector<std::vector<Seen>> render(const Crossing& c, const Noise& noise, uns
       TrackInput in;
       double distance;
       bool visible;
+      double roi_radius;
     } people[2];
     for (int p = 0; p < 2; ++p) {
       const Walk& w = p == 0 ? c.a : c.b;
@@ -386,6 +414,8 @@ std::vector<std::vector<Seen>> render(const Crossing& c, const Noise& noise, uns
       people[p].visible = pelvis_inside && inside >= 12;
       people[p].in.root_ray = cam.col(ex::h36m::kPelvis).normalized();
       people[p].in.distance = people[p].distance;
+      const auto roi = roi_from_landmarks(cam, LandmarkRoiOptions::h36m());
+      people[p].roi_radius = roi ? roi->radius : 0;
       if (people[p].visible) people[p].in.box = ex::person_box(uv.leftCols(inside), 0.1, size);
     }
     for (int p = 0; p < 2; ++p) {
@@ -403,7 +433,7 @@ std::vector<std::vector<Seen>> render(const Crossing& c, const Noise& noise, uns
     }
     for (int p = 0; p < 2; ++p) {
       if (!people[p].visible || uniform(rng) < noise.miss) continue;
-      Seen seen{people[p].in, p};
+      Seen seen{people[p].in, p, people[p].roi_radius};
       // The ray turned by a random small rotation; the box's sides moved.
       const Eigen::Vector3d r = seen.input.root_ray;
       const Eigen::Vector3d e1 = r.unitOrthogonal(), e2 = r.cross(e1);
@@ -429,7 +459,7 @@ std::vector<std::vector<Seen>> render(const Crossing& c, const Noise& noise, uns
         if (!camera.unproject(q, ray)) continue;
         Seen fake{
             TrackInput{ray, Box{q.x() - 15, q.y() - 35, 30, 70}, -1, 1000 + 4000 * uniform(rng)},
-            -1};
+            -1, 0};
         out[std::size_t(k)].push_back(fake);
         break;
       }
@@ -595,6 +625,90 @@ TEST(Tracker, CrossingPeopleNeverSwapIds) {
       }
     }
   }
+}
+
+/// The pieces together, as a tracking program uses them: each followed track's next crop is
+/// the region of its person's landmarks (roi_from_landmarks()), and the crop finds the visible
+/// person whose root lies nearest its centre within two thirds of its radius (the body inside
+/// the margin), or loses; the detector runs when DetectSchedule says (interval 10; after a frame
+/// on which a kept track was not seen). When the person behind is hidden, both crops find the
+/// one in front and the tracks merge; the hidden one's track is kept and found again when the
+/// person comes out. Ids never swap on the clean and the realistic sequences, no id changes
+/// on the clean ones, and the detector runs on under a third of the frames.
+TEST(Tracker, CropsScheduleAndMergesAcrossACrossing) {
+  int detector_frames = 0, frames = 0;
+  for (const Crossing& c : crossings()) {
+    for (std::size_t n = 0; n < 2; ++n) {
+      IdStats all;
+      for (unsigned seed = 1; seed <= kSeeds; ++seed) {
+        // The frames' detections, and each person's truth where visible (the crops see the
+        // same noisy measurements as the detector would: one draw per person and frame).
+        const auto seq = render(c, noises()[n], seed);
+        Tracker tracker;
+        DetectSchedule schedule;
+        std::map<int, double> radius_of;  // each track's last region radius
+        std::map<int, int> owner;
+        int last_id[2] = {-1, -1};
+        IdStats stats;
+        stats.runs = 1;
+        for (std::size_t k = 0; k < seq.size(); ++k) {
+          std::vector<Seen> in;
+          for (const Track& tr : tracker.tracks()) {
+            if (tr.missed > 0) continue;
+            const double r = radius_of[tr.id];
+            const Seen* best = nullptr;
+            for (const Seen& s : seq[k]) {
+              const double a = angle_between(s.input.root_ray, tr.ray);
+              if (s.who >= 0 && a < r / 1.5 &&
+                  (!best || a < angle_between(best->input.root_ray, tr.ray))) {
+                best = &s;
+              }
+            }
+            if (!best) continue;
+            Seen hinted = *best;
+            hinted.input.from_track = tr.id;
+            in.push_back(hinted);
+          }
+          const DetectReason why = schedule.next();
+          if (why != DetectReason::kNone) {
+            for (const Seen& s : seq[k]) in.push_back(s);
+          }
+          std::vector<TrackInput> inputs;
+          for (const Seen& s : in) inputs.push_back(s.input);
+          const auto a = tracker.update(inputs, 0.1 * double(k));
+          for (std::size_t i = 0; i < in.size(); ++i) {
+            if (a[i].duplicate || a[i].track_id < 0) continue;
+            radius_of[a[i].track_id] = in[i].roi_radius;
+            const int who = in[i].who, id = a[i].track_id;
+            if (who < 0) continue;
+            if (owner.emplace(id, who).first->second != who) ++stats.swaps;
+            if (last_id[who] >= 0 && last_id[who] != id) ++stats.switches;
+            last_id[who] = id;
+          }
+          // Lost: a kept track not seen on this frame (its crop found nobody or someone else,
+          // it yielded its person, or it had no crop).
+          int followed = 0, lost = 0;
+          for (const Track& tr : tracker.tracks()) {
+            followed += tr.missed == 0;
+            lost += tr.missed > 0;
+          }
+          schedule.record(FrameOutcome{why != DetectReason::kNone, followed, lost});
+          detector_frames += why != DetectReason::kNone;
+          ++frames;
+        }
+        stats.runs_with_swaps = stats.swaps > 0;
+        all.add(stats);
+      }
+      std::printf("%-20s %-6s swap frames %3d (runs %2d/%2d), id changes %3d\n", c.name,
+                  noises()[n].name, all.swaps, all.runs_with_swaps, all.runs, all.switches);
+      EXPECT_EQ(all.swaps, 0) << c.name << " " << noises()[n].name;
+      if (n == 0) {
+        EXPECT_EQ(all.switches, 0) << c.name;
+      }
+    }
+  }
+  std::printf("the detector ran on %d of %d frames\n", detector_frames, frames);
+  EXPECT_LT(detector_frames, frames / 3);
 }
 
 /// The order in which a frame's people are passed does not change any id.

@@ -8,8 +8,10 @@
 /// Per frame, the program asks next() before the frame (does the detector run on it, and why)
 /// and reports the frame's outcome with record() after it. The detector runs on a frame when
 /// - no track is followed into it (the first frame, or every track was lost), or
-/// - a track was lost on the frame before (its crop's presence below the threshold, or merged
-///   into another track), or
+/// - a track is lost: kept, but not seen on the frame before (its crop's presence fell below
+///   the threshold, its crop drifted onto someone else, it yielded its person to another track,
+///   or it has no crop), so that it is looked for on every frame until it is found again or
+///   dropped, as MediaPipe runs its detector until it finds its person again, or
 /// - it is `interval` frames after the detector's last run (1: every frame).
 /// The decision for a frame depends only on the frames before it, and the interval's runs are
 /// known in advance (frames_until_interval()), so a program can run the detector on a frame
@@ -51,7 +53,7 @@ struct DetectScheduleOptions {
 struct FrameOutcome {
   bool detector_ran = false;
   int tracks_followed = 0;  ///< tracks that go on into the next frame with a crop
-  int tracks_lost = 0;      ///< tracks whose crop lost its person on this frame, or merged
+  int tracks_lost = 0;      ///< tracks kept but not seen on this frame
 };
 
 /// \brief The detector's schedule over a video's frames (see the file's documentation).

@@ -16,22 +16,28 @@
 ///    angular velocity (a rotation vector per second, an exponential average of its last
 ///    observations; zero for a new track). The rotation is about the camera centre, so the
 ///    prediction is the same on any part of the lens.
-/// 2. A person naming a live track continues it (of two naming one track, the one that fits
-///    its prediction better; the other is a duplicate).
+/// 2. A person naming a live track continues it if it passes the track's gate (see step 4; of
+///    two naming one track, the one that fits its prediction better; the other is a
+///    duplicate). One that does not, or (RayCost::kLikelihood) that fits a track no person of
+///    the frame names better by more than crop_drift_margin, is taken as detected: the crop
+///    drifted onto someone else (e.g. onto a person who walked into it while the track's own
+///    person was hidden, and whose own crop missed them).
 /// 3. A detected person who is the same person (see below) as one of step 2 is a duplicate of
 ///    that track.
 /// 4. The other detected people are assigned to the tracks not continued yet by
 ///    min_cost_assignment(): as many pairs as the gate allows, then the least total cost. The
 ///    gate: the angle between the person's root ray and the track's prediction up to gate_rad
 ///    (kRayAngle), the IoU of the person's box and the track's last box from min_iou on
-///    (kOverlap), both (kRayAngleAndOverlap). The cost: the misfit of the ray, plus 1 - IoU
-///    where boxes count, or 1 - IoU alone (kOverlap). The ray's misfit (RayCost::kLikelihood)
-///    is the negative log-likelihood of the ray and, where both are known, of the root's
-///    distance, under the prediction's uncertainty, which grows with the time since the track
-///    was seen: $rac{	heta^2}{2\sigma^2} + \ln \sigma^2$ with
-///    $\sigma^2 = \sigma_r^2 + (\dot\sigma_r\, \Delta t)^2$, plus
-///    $rac{\ln^2(d / d_t)}{2 s^2} + \ln s$ with $s^2 = \sigma_d^2 + (\dot\sigma_d\,
-///    \Delta t)^2$ (ray_noise_rad, drift_rad_per_s, distance_noise, distance_drift_per_s).
+///    (kOverlap), both (kRayAngleAndOverlap). The cost: the misfit of the ray, plus 1 - IoU where
+///    boxes count, or 1 - IoU alone (kOverlap). The ray's misfit (RayCost::kLikelihood) is the
+///    negative log-likelihood of the ray and, where both are known, of the root's distance, under
+///    the prediction's uncertainty (the person's and the track's last measurement are both noisy,
+///    and the prediction drifts with the time \f$\Delta t\f$ since the track was seen):
+///    \f$\frac{\theta^2}{2\sigma^2} + \ln \sigma^2\f$ with
+///    \f$\sigma^2 = 2\sigma_r^2 + (\dot\sigma_r \Delta t)^2\f$, plus
+///    \f$\frac{\ln^2(d / d_t)}{2 s^2} + \ln s\f$ with
+///    \f$s^2 = 2\sigma_d^2 + (\dot\sigma_d \Delta t)^2\f$ (ray_noise_rad, drift_rad_per_s,
+///    distance_noise, distance_drift_per_s).
 ///    So a track seen on the last frame is preferred to one lost for a while at the same
 ///    angle, and of two people on nearly one ray the one at the track's distance is taken.
 ///    RayCost::kAngle takes the angle over the gate instead. With recent_first, the tracks
@@ -72,21 +78,25 @@
 /// | ray angle, no prediction | 14 | 14 | 21 | 31 |
 /// | ray angle, predicted | 2 | 4 | 12 | 39 |
 /// | ray angle, predicted, recent first | 0 | 3 | 10 | 30 |
-/// | ray likelihood, predicted | 0 | 0 | 13 | 41 |
-/// | ray and distance likelihood, predicted (default) | 0 | 0 | 2 | 41 |
+/// | ray likelihood, predicted | 0 | 0 | 11 | 40 |
+/// | ray and distance likelihood, predicted (default) | 0 | 0 | 1 | 40 |
 /// | box overlap | 25 | 24 | 26 | 26 |
 /// | box overlap, recent first | 0 | 4 | 14 | 15 |
 /// | ray angle and overlap, predicted | 0 | 4 | 6 | 24 |
-/// | ray and distance likelihood and overlap, predicted | 0 | 4 | 6 | 25 |
+/// | ray and distance likelihood and overlap, predicted | 0 | 4 | 5 | 24 |
 ///
 /// Noise per detection (ray, box side, distance, misses, false detections): real 0.3°, 3 %,
 /// 5 %, 5 %, 2 % (0.3° is 3 px of a 1920 x 1200 fisheye); noisy 1°, 5 %, 10 %, 10 %, 5 %;
 /// heavy 2.5°, 10 %, 20 %, 20 %, 10 %. Under heavy noise the velocities are mostly noise, the
-/// predictions mislead, and box overlap (recent first) keeps ids best; without distances
-/// (NaN) the default is the ray likelihood row. The neighbours of the default's parameters
-/// (velocity weight 0.25 and 1, ray noise 0.3° and 3°, drift 3 and 30°/s, distance noise 0.03
-/// and 0.3, gate 5° and 20°) swap in 0 to 1 runs of 50 on the real sequences and 2 to 12 on
-/// the noisy ones.
+/// distances twice as noisy as distance_noise allows, and box overlap (recent first) keeps ids
+/// best; without distances (NaN) the default is the ray likelihood row. The neighbours of the
+/// default's parameters (velocity weight 0.25 and 1, ray noise 0.3° and 3°, drift 3 and
+/// 30°/s, distance noise 0.03 and 0.3, gate 5° and 20°) swap in 0 or 1 runs of 50 on the
+/// real sequences and 1 to 9 on the noisy ones. With the crops of a tracking program in the
+/// loop (Tracker.CropsScheduleAndMergesAcrossACrossing: each followed track's crop finds the
+/// person nearest its centre, the detector runs as DetectSchedule says at interval 10) no id
+/// swaps on the clean and real sequences of any scene with crop_drift_margin 0, 0.5, 1 or 1.5
+/// (the same ids for each; 2 and 3 let one swap through); the default is 1.
 #pragma once
 
 #include <Eigen/Core>
@@ -138,6 +148,10 @@ struct TrackerOptions {
   /// fast it grows with the time since the track was seen (per second).
   double distance_noise = 0.1;
   double distance_drift_per_s = 0.5;
+  /// A person found in a track's crop who fits another track, one that no person of the frame
+  /// names, better by more than this (in negative log-likelihood, kLikelihood) is taken as
+  /// detected: the crop drifted onto that track's person, who its own crop missed.
+  double crop_drift_margin = 1.0;
   /// The weight of the newest measurement in the angular velocity (an exponential average);
   /// 1 takes the last two observations alone.
   double velocity_weight = 0.5;
@@ -241,6 +255,9 @@ inline Tracker::Tracker(const TrackerOptions& options) : options_(options) {
       !(o.distance_drift_per_s >= 0 && std::isfinite(o.distance_drift_per_s))) {
     fail("distance_noise and distance_drift_per_s must be finite and >= 0");
   }
+  if (!(o.crop_drift_margin >= 0 && std::isfinite(o.crop_drift_margin))) {
+    fail("crop_drift_margin must be finite and >= 0");
+  }
 }
 
 inline const Track* Tracker::find(int id) const {
@@ -321,25 +338,58 @@ inline std::vector<TrackAssignment> Tracker::update(const std::vector<TrackInput
     const double angle = angle_between(ray[i], predicted[t]);
     if (options_.ray_cost == RayCost::kAngle) return angle / options_.gate_rad;
     const double dt = std::max(0.0, time_s - tracks_[t].last_time_s);
-    const double s2 = options_.ray_noise_rad * options_.ray_noise_rad +
+    // Both the person's ray and the track's last one are noisy: twice the variance.
+    const double s2 = 2 * options_.ray_noise_rad * options_.ray_noise_rad +
                       options_.drift_rad_per_s * options_.drift_rad_per_s * dt * dt;
     double cost = 0.5 * angle * angle / s2 + std::log(s2);
     const double d = people[i].distance, d_track = tracks_[t].distance;
     if (options_.distance_noise > 0 && d > 0 && d_track > 0 && std::isfinite(d) &&
         std::isfinite(d_track)) {
       const double ratio = std::log(d / d_track);
-      const double r2 = options_.distance_noise * options_.distance_noise +
+      const double r2 = 2 * options_.distance_noise * options_.distance_noise +
                         options_.distance_drift_per_s * options_.distance_drift_per_s * dt * dt;
       cost += 0.5 * ratio * ratio / r2 + 0.5 * std::log(r2);
     }
     return cost;
   };
+  // Whether person i passes track t's gate, by the options' rule.
+  const auto in_gate = [&](std::size_t i, std::size_t t) {
+    const bool angle_ok = angle_between(ray[i], predicted[t]) <= options_.gate_rad;
+    const bool iou_ok = box_iou(people[i].box, tracks_[t].box) >= options_.min_iou;
+    switch (options_.match) {
+      case TrackMatch::kRayAngle:
+        return angle_ok;
+      case TrackMatch::kOverlap:
+        return iou_ok;
+      case TrackMatch::kRayAngleAndOverlap:
+        break;
+    }
+    return angle_ok && iou_ok;
+  };
 
   // 2. People found in a track's own crop.
+  std::vector<char> named(nt, 0);  // tracks that a person names
+  for (const std::size_t i : order) {
+    const long t = people[i].from_track >= 0 ? track_index(people[i].from_track) : -1;
+    if (t >= 0) named[std::size_t(t)] = 1;
+  }
+  // The crop drifted onto someone else: the person is outside the track's gate, or (with the
+  // likelihood) fits a track that no person names by more than crop_drift_margin better.
+  const auto drifted = [&](std::size_t i, std::size_t t) {
+    if (!in_gate(i, t)) return true;
+    if (options_.ray_cost != RayCost::kLikelihood) return false;
+    const double own = misfit(i, t);
+    for (std::size_t u = 0; u < nt; ++u) {
+      if (!named[u] && in_gate(i, u) && misfit(i, u) + options_.crop_drift_margin < own) {
+        return true;
+      }
+    }
+    return false;
+  };
   std::vector<std::size_t> detected;
   for (const std::size_t i : order) {
     const long t = people[i].from_track >= 0 ? track_index(people[i].from_track) : -1;
-    if (t < 0) {
+    if (t < 0 || drifted(i, std::size_t(t))) {
       detected.push_back(i);
       continue;
     }
@@ -377,18 +427,17 @@ inline std::vector<TrackAssignment> Tracker::update(const std::vector<TrackInput
   // recently first (when recent_first), each group by the least cost.
   const double inf = std::numeric_limits<double>::infinity();
   const auto pair_cost = [&](std::size_t i, std::size_t t) {
-    const double angle = angle_between(ray[i], predicted[t]);
-    const double iou = box_iou(people[i].box, tracks_[t].box);
-    const bool angle_ok = angle <= options_.gate_rad, iou_ok = iou >= options_.min_iou;
+    if (!in_gate(i, t)) return inf;
+    const double overlap = 1 - box_iou(people[i].box, tracks_[t].box);
     switch (options_.match) {
       case TrackMatch::kRayAngle:
-        return angle_ok ? misfit(i, t) : inf;
+        return misfit(i, t);
       case TrackMatch::kOverlap:
-        return iou_ok ? 1 - iou : inf;
+        return overlap;
       case TrackMatch::kRayAngleAndOverlap:
         break;
     }
-    return angle_ok && iou_ok ? misfit(i, t) + 1 - iou : inf;
+    return misfit(i, t) + overlap;
   };
   std::vector<int> levels;
   for (std::size_t t = 0; t < nt; ++t) {
