@@ -261,6 +261,10 @@ if(FISHPROJ_BUILD_TESTS)
   fishproj_pose_stream_fails(nan_min_presence "--min-presence must be in .0, 1."
                              --image ${_out}/sample/basketball_ds.png --detect hog
                              --min-presence nan)
+  # A value one of CLI11's validators refuses ends with status 1 as well (CLI11's own is 105).
+  fishproj_pose_stream_fails(bad_network_threads "--network-threads: Value 0 not in range"
+                             --image ${_out}/sample/basketball_ds.png --detect hog
+                             --network-threads 0)
   fishproj_pose_stream_fails(bad_pinhole_fov "--pinhole-fov must be in .0, 170."
                              --image ${_out}/sample/basketball_ds.png --detect hog
                              --pinhole-fov 180)

@@ -455,7 +455,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(3, 200))
       ->capture_default_str();
   app.add_flag("--keep-demo", s.keep_demo, "demo: keep the rendered images");
-  CLI11_PARSE(app, argc, argv);
+  FISHPROJ_CLI_PARSE(app, argc, argv);
 
   fs::path demo_dir;
   try {

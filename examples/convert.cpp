@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
+
 namespace fio = fishproj::io;
 
 namespace {
@@ -135,7 +137,7 @@ int main(int argc, char** argv) {
                "keep cx, cy at the source's principal point");
   app.add_flag("--allow-unsupported", allow_unsupported,
                "write values Kalibr cannot take (alpha = 1) with a warning instead of failing");
-  CLI11_PARSE(app, argc, argv);
+  FISHPROJ_CLI_PARSE(app, argc, argv);
 
   try {
     std::optional<fio::ImageSize> size;

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
 #include "lenses.hpp"
 #include "render_board.hpp"
 
@@ -144,7 +145,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--table", table_path, "Markdown file to write the table to");
   app.add_option("--plot", plot_path, "PNG to draw the error distributions in");
-  CLI11_PARSE(app, argc, argv);
+  FISHPROJ_CLI_PARSE(app, argc, argv);
 
   try {
     const fe::Board board{6, 9, 0.04};

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.hpp"
 #include "lenses.hpp"
 #include "scene.hpp"
 
@@ -66,7 +67,7 @@ int main(int argc, char** argv) {
   app.add_option("--margin", margin, "extra room around the box (0: the paper's tight rule)")
       ->capture_default_str();
   app.add_option("--aa", aa, "anti-aliasing: none, supersample, pyramid")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  FISHPROJ_CLI_PARSE(app, argc, argv);
 
   try {
     // The input camera.

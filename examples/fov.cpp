@@ -7,6 +7,7 @@
 #include <fishproj/fishproj.hpp>
 #include <string>
 
+#include "cli.hpp"
 #include "lenses.hpp"
 
 namespace {
@@ -39,7 +40,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Valid field of view of each camera model for an embedded fisheye lens"};
   std::string lens_name = "mv_2p4mp_195";
   app.add_option("--lens", lens_name, "embedded lens")->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  FISHPROJ_CLI_PARSE(app, argc, argv);
 
   try {
     const auto& lens = fishproj::examples::lens(lens_name);

@@ -577,7 +577,7 @@ int main(int argc, char** argv) {
   app.add_option("--pan", pan_deg, "--video: the fisheye's axis right of the video camera's (deg)")
       ->check(CLI::Range(-60.0, 60.0))
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
+  FISHPROJ_CLI_PARSE(app, argc, argv);
   try {
     cv::setNumThreads(1);
     if (!video_out.empty()) {

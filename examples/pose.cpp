@@ -97,7 +97,7 @@ struct Settings {
   std::string network_name, model_dir, model_path, joint_names_path, detect_spec;
   int model_size = 256;
   double model_margin = 0.1;
-  std::vector<fishproj::Box> boxes;  ///< given boxes, where there is no detector
+  std::vector<fishproj::Box> boxes;       ///< given boxes, where there is no detector
   ex::DetectOptions detect;               ///< its view.up: the world's up where it is known
   ex::OnnxDetectorOptions onnx_detector;  ///< of --detect onnx:FILE
   fishproj::PeopleOptions people;
@@ -397,7 +397,7 @@ int main(int argc, char** argv) {
   auto* overlay_video_opt =
       app.add_option("--overlay-video", overlay_video_path,
                      "streams: overlay video to write (.mp4: mp4v, .avi: MJPG)");
-  CLI11_PARSE(app, argc, argv);
+  FISHPROJ_CLI_PARSE(app, argc, argv);
 
   try {
     const int inputs =

@@ -196,7 +196,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(16, 4096))
       ->capture_default_str();
   app.add_option("--json", cfg.json, "write the results as JSON");
-  CLI11_PARSE(app, argc, argv);
+  FISHPROJ_CLI_PARSE(app, argc, argv);
 
   try {
     const auto& lens_info = fishproj::examples::lens(cfg.lens);

@@ -13,6 +13,18 @@
 #include <stdexcept>
 #include <string>
 
+/// CLI11_PARSE with exit status 1 for every command-line error (CLI11's own status, 105 for
+/// a value a validator refuses and so on, differs from the programs' 1 for bad input) and 0
+/// for --help; CLI11 prints the message either way.
+#define FISHPROJ_CLI_PARSE(app, argc, argv)            \
+  do {                                                 \
+    try {                                              \
+      (app).parse((argc), (argv));                     \
+    } catch (const CLI::ParseError& cli_parse_error) { \
+      return (app).exit(cli_parse_error) == 0 ? 0 : 1; \
+    }                                                  \
+  } while (0)
+
 namespace fishproj::examples {
 
 /// A finite number > 0, or >= 0 with `allow_zero`.
