@@ -1,7 +1,7 @@
 # Example programs: every examples/*.cpp becomes fishproj_<name>. They may use OpenCV, Ceres,
 # CLI11 and the io layer.
 find_package(Ceres 2.0 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn objdetect videoio)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d dnn objdetect videoio aruco)
 find_package(CLI11 REQUIRED)
 # fishproj_pose's streams run frames in parallel with oneTBB (Debian's libtbb-dev).
 find_package(TBB REQUIRED)
@@ -63,6 +63,50 @@ if(FISHPROJ_BUILD_TESTS)
                    --out ${_out}/t265_best.json --report ${_out}/t265_best_report.json)
   set_tests_properties(example.convert.best PROPERTIES
                        PASS_REGULAR_EXPRESSION "eucm +4163 +0\\.2[0-9]+ .*<- best")
+
+  # fishproj_calibrate: the README's AprilGrid demo (rendered through the 195 deg DS lens, half
+  # the views partial, the second pass through perspective views towards the rim); opencv-doc's
+  # chessboard photos fitted with OpenCV's model and written as OpenCV's YAML.
+  set(_targets ${PROJECT_SOURCE_DIR}/examples/data/targets)
+  set(_opencv_data /usr/share/doc/opencv-doc/examples/data)
+  add_test(NAME example.calibrate.aprilgrid
+           COMMAND fishproj_calibrate --target ${_targets}/aprilgrid.yaml
+                   --out ${_out}/aprilgrid.json --report ${_out}/aprilgrid_report.png)
+  set_tests_properties(example.calibrate.aprilgrid PROPERTIES TIMEOUT 600
+                       PASS_REGULAR_EXPRESSION "rim views .*demo truth")
+  add_test(NAME example.calibrate.photos_opencv
+           COMMAND sh -c "rm -rf ${_out}/photos && mkdir -p ${_out}/photos && cp ${_opencv_data}/left[0-9][0-9].jpg ${_out}/photos/ && \"$0\" \"$@\""
+                   $<TARGET_FILE:fishproj_calibrate> --images ${_out}/photos --rows 6 --cols 9
+                   --square 0.025 --model radtan --opencv ${_out}/photos_radtan.yaml)
+  set_tests_properties(example.calibrate.photos_opencv PROPERTIES TIMEOUT 600
+                       PASS_REGULAR_EXPRESSION "found in 13 of 13 images.*total: RMS 0\\.(19|20)[0-9]* px.*wrote .*photos_radtan.yaml \\(OpenCV")
+  # fishproj_calibrate on bad input: exit status 1 and a message that says what is wrong, each
+  # before any image is searched. (No single quotes in `regex`.)
+  set(_bad_targets ${PROJECT_SOURCE_DIR}/tests/data/targets)
+  function(fishproj_calibrate_fails name regex)
+    add_test(NAME example.calibrate.${name}
+             COMMAND sh -c "out=$(\"$0\" \"$@\" 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q -e '${regex}'"
+                     $<TARGET_FILE:fishproj_calibrate> ${ARGN})
+  endfunction()
+  fishproj_calibrate_fails(missing_field "missing_field.yaml: tagSize: missing"
+                           --target ${_bad_targets}/missing_field.yaml)
+  fishproj_calibrate_fails(negative_field "tagSize: must be > 0, got -0.04"
+                           --target ${_bad_targets}/negative_field.yaml)
+  fishproj_calibrate_fails(unknown_type "target_type: unknown target type .circlegrids."
+                           --target ${_bad_targets}/unknown_type.yaml)
+  fishproj_calibrate_fails(unknown_dictionary "dictionary .DICT_9X9_100. is not one of OpenCV"
+                           --target ${_bad_targets}/unknown_dictionary.yaml)
+  fishproj_calibrate_fails(target_and_rows "give either --target FILE or the chessboard"
+                           --target ${_targets}/aprilgrid.yaml --rows 5)
+  fishproj_calibrate_fails(radtan_to_kalibr "k3 cannot be written: Kalibr.s radtan has k1 k2 r1 r2"
+                           --model radtan --kalibr ${_out}/never.yaml)
+  fishproj_calibrate_fails(ds_to_opencv "model .ds. has no OpenCV equivalent"
+                           --model ds --opencv ${_out}/never.yaml)
+  # A folder of images without the target: two photos of opencv-doc.
+  add_test(NAME example.calibrate.no_target
+           COMMAND sh -c "rm -rf ${_out}/no_target && mkdir -p ${_out}/no_target && cp ${_opencv_data}/basketball1.png ${_opencv_data}/basketball2.png ${_out}/no_target/ && out=$(\"$0\" \"$@\" 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q -e 'none of the 2 images holds a usable aprilgrid'"
+                   $<TARGET_FILE:fishproj_calibrate> --images ${_out}/no_target
+                   --target ${_targets}/aprilgrid.yaml)
 
   # fishproj_pose on bad input: exit status 1 and a message that says what is wrong.
   set(_sample ${PROJECT_SOURCE_DIR}/examples/data/sample)

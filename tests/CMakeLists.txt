@@ -2,7 +2,7 @@
 # core and every optional layer (the tests exercise them all).
 find_package(GTest REQUIRED)
 find_package(Ceres 2.0 REQUIRED)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco
              OPTIONAL_COMPONENTS ccalib)
 include(GoogleTest)
 
@@ -47,6 +47,10 @@ set(FISHPROJ_OPENCV_SAMPLES_DIR /usr/share/doc/opencv-doc/examples/data CACHE PA
 if(TARGET test_corners)
   target_compile_definitions(test_corners PRIVATE
     FISHPROJ_OPENCV_SAMPLES_DIR="${FISHPROJ_OPENCV_SAMPLES_DIR}")
+endif()
+# The target files of examples/data/targets, which the README names.
+if(TARGET test_targets)
+  target_compile_definitions(test_targets PRIVATE FISHPROJ_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 
 if(NOT FISHPROJ_TEST_FILTER)

@@ -1,6 +1,7 @@
 // Chessboard corner detection as fishproj_calibrate runs it by default (find_corners with its
-// default options), end to end: on boards rendered through a known DS lens at 1920x1200, and
-// on the 13 chessboard photos of a real camera that Debian's opencv-doc installs, against
+// default options), end to end: on boards rendered through a known DS lens at 1920x1200 (with
+// a strongly curved board whose SB corners are misplaced: caught, found by another detector),
+// and on the 13 chessboard photos of a real camera that Debian's opencv-doc installs, against
 // cv::fisheye::calibrate on the same corners.
 #include <gtest/gtest.h>
 
@@ -65,18 +66,76 @@ TEST(FindCorners, DefaultRecoversDoubleSphereAt1920x1200) {
     views.push_back({board.points(), found.corners});
   }
   ASSERT_GE(views.size(), 8u);
+
+  // A strongly curved board at the right edge of the image (x up to 1836 px), on which SB with
+  // CALIB_CB_ACCURACY misplaces corners: view 17 of another draw (seed 113, half the boards
+  // oblique near the edge, as fishproj_corners draws them), found by searching such draws.
+  sampling.num_views = 20;
+  sampling.oblique_share = 0.5;
+  sampling.seed = 113;
+  const Eigen::Isometry3d curved =
+      examples::random_board_poses(camera, lens.width, lens.height, board, sampling)[17];
+  examples::RenderOptions o;
+  o.max_angle_deg = lens.approx_fov_deg / 2;
+  o.seed = 2170;
+  const cv::Mat image = examples::render_board(camera, lens.width, lens.height, board, curved, o);
+  std::mt19937 rng(0);
+  const auto truth = examples::project_corners(camera, board, curved, 0.0, rng);
+  auto errors = [&](const std::vector<Eigen::Vector2d>& found) {
+    // Mean and largest distance to the truth in the detector's order or its 180 degree turn.
+    double forward = 0, backward = 0;
+    for (std::size_t i = 0; i < found.size(); ++i) {
+      forward += (found[i] - truth[i]).norm();
+      backward += (found[i] - truth[truth.size() - 1 - i]).norm();
+    }
+    const bool turned = backward < forward;
+    double largest = 0;
+    for (std::size_t i = 0; i < found.size(); ++i)
+      largest = std::max(largest, (found[i] - truth[turned ? truth.size() - 1 - i : i]).norm());
+    return std::make_pair(std::min(forward, backward) / double(found.size()), largest);
+  };
+  // SB with CALIB_CB_ACCURACY alone, refined as the default refines: corners far off.
+  examples::CornerOptions unchecked;
+  unchecked.fallback = false;
+  unchecked.check = false;
+  const auto sb = examples::find_corners(image, board, unchecked);
+  ASSERT_EQ(sb.corners.size(), truth.size());
+  const auto [sb_mean, sb_max] = errors(sb.corners);
+  EXPECT_GT(sb_max, 5.0);
+  // The default: SB's corners fail the checks, another detector finds the board.
+  const auto found = examples::find_corners(image, board);
+  ASSERT_EQ(found.corners.size(), truth.size()) << found.failure;
+  ASSERT_FALSE(found.rejected.empty());
+  EXPECT_EQ(found.rejected[0].rfind("sb-accuracy: ", 0), 0u) << found.rejected[0];
+  EXPECT_NE(found.detector, "sb-accuracy");
+  const auto [mean, largest] = errors(found.corners);
+  EXPECT_LT(largest, 0.3);
+  std::printf(
+      "curved board: SB with CALIB_CB_ACCURACY %.3f px on average, up to %.2f px; "
+      "rejected (%s); found by %s: %.3f px, up to %.3f px\n",
+      sb_mean, sb_max, found.rejected[0].c_str(), found.detector.c_str(), mean, largest);
+
+  std::vector<CalibrationView> with_bad = views;
+  with_bad.push_back({board.points(), sb.corners});
+  views.push_back({board.points(), found.corners});
   const CalibrationResult r = calibrate<DoubleSphere>(lens.width, lens.height, views);
-  // The bounds: fx (and fy) within 0.15 % of the truth, the principal point within
-  // 0.3 px; the former default (SB + a 5x5 cornerSubPix) missed fx by 0.7 %.
-  EXPECT_NEAR(r.params[0], lens.ds[0], 0.0015 * lens.ds[0]);
-  EXPECT_NEAR(r.params[1], lens.ds[1], 0.0015 * lens.ds[1]);
-  EXPECT_NEAR(r.params[2], lens.ds[2], 0.3);
-  EXPECT_NEAR(r.params[3], lens.ds[3], 0.3);
+  const CalibrationResult bad = calibrate<DoubleSphere>(lens.width, lens.height, with_bad);
   std::printf(
       "rendered 1920x1200, %zu views: RMS %.4f px, fx %.3f (truth %.3f), cx %.3f (%.3f),"
-      " cy %.3f (%.3f)\n",
+      " cy %.3f (%.3f); with SB's corners of the curved board: RMS %.4f px, fx %.3f, outlier "
+      "views %zu\n",
       views.size(), r.rms_px, r.params[0], lens.ds[0], r.params[2], lens.ds[2], r.params[3],
-      lens.ds[3]);
+      lens.ds[3], bad.rms_px, bad.params[0], bad.outlier_views.size());
+  // The bounds: fx (and fy) within 0.1 % of the truth, the principal point within
+  // 0.3 px; the former default (SB + a 5x5 cornerSubPix) missed fx by 0.7 %.
+  EXPECT_NEAR(r.params[0], lens.ds[0], 0.001 * lens.ds[0]);
+  EXPECT_NEAR(r.params[1], lens.ds[1], 0.001 * lens.ds[1]);
+  EXPECT_NEAR(r.params[2], lens.ds[2], 0.3);
+  EXPECT_NEAR(r.params[3], lens.ds[3], 0.3);
+  EXPECT_TRUE(r.outlier_views.empty());
+  // Kept, SB's corners of that view make it an outlier view of the fit.
+  ASSERT_FALSE(bad.outlier_views.empty());
+  EXPECT_EQ(bad.outlier_views[0], int(with_bad.size()) - 1);
 }
 
 /// left01.jpg ... left14.jpg (there is no left10) of opencv-doc's sample data.

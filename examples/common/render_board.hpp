@@ -21,6 +21,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <fishproj/calib/target.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -83,6 +85,17 @@ struct PoseSampling {
   double min_size_deg = 30.0;
   double max_size_deg = 70.0;
   std::uint32_t seed = 1;
+  /// Share of views of which only part is seen (for targets whose corners are identified one
+  /// by one): the board's centre is drawn near or beyond the edge of what the image sees (up
+  /// to 10 degrees past max_angle_deg), the board is larger (partial_size_scale), and the view
+  /// is kept when between partial_min_share and partial_max_share of its points are visible
+  /// and one of those is at least partial_min_angle_deg off the axis. Drawn after the whole
+  /// views' draws, so that the whole views are the same with and without partial ones.
+  double partial_share = 0.0;
+  double partial_min_share = 0.2;
+  double partial_max_share = 0.8;
+  double partial_min_angle_deg = 80.0;
+  double partial_size_scale = 1.3;
 };
 
 /// Board poses T_cam_board (p_cam = T * p_board) with every corner validly projected inside the
@@ -91,6 +104,21 @@ struct PoseSampling {
 template <class Camera>
 std::vector<Eigen::Isometry3d> random_board_poses(const Camera& camera, int width, int height,
                                                   const Board& board, const PoseSampling& s);
+
+/// What the pose sampling needs to know of a planar target: its points (corners), the outline
+/// that must be visible too (PoseSampling::outline_squares; may be empty), its centre and the
+/// length of its diagonal (metres).
+struct PlanarShape {
+  std::vector<Eigen::Vector3d> points, outline;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double diagonal = 0;
+};
+
+/// random_board_poses for any planar shape; with PoseSampling::partial_share > 0 the partial
+/// views follow the whole ones. \throws std::runtime_error when no pose is found for a view.
+template <class Camera>
+std::vector<Eigen::Isometry3d> random_planar_poses(const Camera& camera, int width, int height,
+                                                   const PlanarShape& shape, const PoseSampling& s);
 
 /// The board's corners seen from pose T_cam_board, with N(0, noise_px^2) added to each
 /// coordinate. \throws std::runtime_error when a corner does not project validly.
@@ -113,6 +141,14 @@ template <class Camera>
 cv::Mat render_board(const Camera& camera, int width, int height, const Board& board,
                      const Eigen::Isometry3d& T_cam_board, const RenderOptions& options);
 
+/// An 8-bit grey image of a planar texture seen from T_cam_plane: `texture(x, y)` is the grey
+/// level at the point (x, y, 0) of the plane (metres), or a negative number where the sheet
+/// ends (the background shows there). The texture must be piecewise constant (the
+/// supersampling looks for its edges).
+template <class Camera, class Texture>
+cv::Mat render_texture(const Camera& camera, int width, int height, const Texture& texture,
+                       const Eigen::Isometry3d& T_cam_plane, const RenderOptions& options);
+
 /// How the chessboard's inner corners are found in an image. The default is the most accurate
 /// of the options measured by fishproj_corners (the README's corner table): SB with
 /// cv::CALIB_CB_ACCURACY, refined by cv::cornerSubPix in a window sized per corner. A fixed
@@ -130,6 +166,13 @@ struct CornerOptions {
   /// When the detector misses the board, the other detectors are tried (SB variants first,
   /// with the same refinement): they find boards in different images.
   bool fallback = true;
+  /// Corners that fail the checks count as not found (and the next detector is tried): more
+  /// than max_far_moves corners that cornerSubPix moved by more than a third of their window
+  /// (the detector put them off the saddle), or a corner off the position its grid neighbours
+  /// give it by more than grid_bound of the square (fishproj::check_grid).
+  bool check = true;
+  int max_far_moves = 2;
+  double grid_bound = kGridCheckBound;
 };
 
 /// The names CornerOptions::detector takes.
@@ -142,6 +185,8 @@ struct CornerDetection {
   std::vector<Eigen::Vector2d> corners;  ///< row by row; empty when the board was not found
   std::string detector;                  ///< the detector that found them
   std::string failure;                   ///< when empty: why, in words
+  /// Detectors whose corners failed the checks (CornerOptions::check), each with the reason.
+  std::vector<std::string> rejected;
 };
 
 namespace detail {
@@ -152,40 +197,139 @@ inline cv::TermCriteria subpix_criteria() {
 
 }  // namespace detail
 
-/// cv::cornerSubPix on the detected corners `found` (row by row, board.cols per row) with half
-/// window `half_window` (> 0), or for CornerOptions::kAutoWindow a window per corner: the
-/// largest half window up to 5 px within a quarter of the distance to the corner's nearest
-/// grid neighbour, so that the window holds one saddle of straight-enough edges; where that is
-/// under 3 px, or the refinement moves the corner by more than a third of that window, the
-/// detected corner is kept.
-inline void refine_corners(const cv::Mat& gray, const Board& board, int half_window,
-                           std::vector<cv::Point2f>& found) {
+/// What a corner refinement did: how many corners it refined, how many it could not (window
+/// under 3 px), how many it moved by more than it may (see refine_target_corners) and the
+/// largest such move.
+struct RefineStats {
+  int refined = 0;
+  int skipped = 0;
+  int moved_far = 0;
+  double max_far_move_px = 0;
+};
+
+/// cv::cornerSubPix on the corners `found` of a target (found[i] is the corner with id ids[i],
+/// see fishproj::CalibrationTarget) with half window `half_window` (> 0), or for
+/// CornerOptions::kAutoWindow a window per corner: the largest half window up to 5 px within
+/// `fraction` of the target's clean radius (CalibrationTarget::clean_radius: the part of the
+/// target around a corner that shows nothing but its X junction) in pixels, measured from the
+/// corner's nearest identified grid neighbours, so that the window holds one saddle of
+/// straight-enough edges.
+///
+/// A move is too far when it exceeds a third of the half window on a chessboard (whose
+/// detectors put corners within a tenth of a pixel: a larger move is the refinement leaving
+/// the corner), the whole half window on a target whose corners come from marker outlines
+/// (those are a few pixels off, measured: fishproj_corners). Chessboard corners that would move
+/// too far, or whose window is under 3 px, stay where the detector put them; the corners of a
+/// target with identified corners are left out then (`ids` and `found` lose them), as they
+/// are left out when their window is under 3 px with CornerOptions::kAutoWindow.
+inline RefineStats refine_target_corners(const cv::Mat& gray, const CalibrationTarget& target,
+                                         std::vector<int>& ids, int half_window,
+                                         std::vector<cv::Point2f>& found, double fraction = 0.25) {
+  RefineStats stats;
+  const bool drop = target.identifies_corners();
+  const double far_share = drop ? 1.0 : 1.0 / 3.0;
+  const std::vector<cv::Point2f> detected = found;
+  std::vector<bool> keep(found.size(), true);
+  auto far = [&](std::size_t i, double h) {
+    const cv::Point2f moved = found[i] - detected[i];
+    const double d = std::hypot(double(moved.x), double(moved.y));
+    if (d <= far_share * h) return false;
+    ++stats.moved_far;
+    stats.max_far_move_px = std::max(stats.max_far_move_px, d);
+    return true;
+  };
   if (half_window > 0) {
     cv::cornerSubPix(gray, found, cv::Size(half_window, half_window), cv::Size(-1, -1),
                      detail::subpix_criteria());
-    return;
-  }
-  const std::vector<cv::Point2f> detected = found;
-  for (int r = 0; r < board.rows; ++r)
-    for (int c = 0; c < board.cols; ++c) {
-      const std::size_t i = std::size_t(r * board.cols + c);
-      double nearest = 1e30;
+    stats.refined = int(found.size());
+    for (std::size_t i = 0; i < found.size(); ++i)
+      if (far(i, half_window) && drop) keep[i] = false;
+  } else {
+    const int rows = target.grid_rows(), cols = target.grid_cols();
+    std::vector<int> index(std::size_t(target.num_points()), -1);
+    for (std::size_t i = 0; i < ids.size(); ++i) index[std::size_t(ids[i])] = int(i);
+    const double clean = fraction * target.clean_radius();
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      const int r = ids[i] / cols, c = ids[i] % cols;
+      double scale = 1e30;  // pixels per metre towards the nearest neighbour in the image
       auto neighbour = [&](int rr, int cc) {
-        if (rr < 0 || cc < 0 || rr >= board.rows || cc >= board.cols) return;
-        const cv::Point2f d = detected[std::size_t(rr * board.cols + cc)] - detected[i];
-        nearest = std::min(nearest, std::hypot(double(d.x), double(d.y)));
+        if (rr < 0 || cc < 0 || rr >= rows || cc >= cols) return;
+        const int j = index[std::size_t(rr * cols + cc)];
+        if (j < 0) return;
+        const cv::Point2f d = detected[std::size_t(j)] - detected[i];
+        const double metres = (target.point(rr * cols + cc) - target.point(ids[i])).norm();
+        scale = std::min(scale, std::hypot(double(d.x), double(d.y)) / metres);
       };
       neighbour(r - 1, c), neighbour(r + 1, c), neighbour(r, c - 1), neighbour(r, c + 1);
-      const int h = std::min(5, int(0.25 * nearest));
-      if (h < 3) continue;
+      const int h = std::min(5, int(clean * scale));
+      if (h < 3) {
+        ++stats.skipped;
+        if (drop) keep[i] = false;
+        continue;
+      }
       std::vector<cv::Point2f> one{detected[i]};
       cv::cornerSubPix(gray, one, cv::Size(h, h), cv::Size(-1, -1), detail::subpix_criteria());
-      const cv::Point2f moved = one[0] - detected[i];
-      if (std::hypot(double(moved.x), double(moved.y)) <= h / 3.0) found[i] = one[0];
+      found[i] = one[0];
+      ++stats.refined;
+      if (far(i, h)) {
+        if (drop) keep[i] = false;
+        found[i] = detected[i];
+      }
     }
+  }
+  if (drop) {
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < found.size(); ++i)
+      if (keep[i]) ids[n] = ids[i], found[n++] = found[i];
+    ids.resize(n);
+    found.resize(n);
+  }
+  return stats;
+}
+
+/// refine_target_corners for a whole chessboard `found` (row by row, board.cols per row).
+inline RefineStats refine_corners(const cv::Mat& gray, const Board& board, int half_window,
+                                  std::vector<cv::Point2f>& found) {
+  std::vector<int> ids(found.size());
+  for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = int(i);
+  return refine_target_corners(
+      gray, CalibrationTarget::checkerboard(board.rows, board.cols, board.square), ids, half_window,
+      found);
 }
 
 namespace detail {
+
+/// Why corners found on a target fail the checks of CornerOptions (an empty string when they
+/// pass): too many corners the refinement moved far, or a corner off its grid.
+inline std::string refine_problem(const RefineStats& stats, const CornerOptions& options) {
+  if (stats.moved_far <= options.max_far_moves) return {};
+  char s[160];
+  std::snprintf(s, sizeof s,
+                "cornerSubPix moved %d corners by more than a third of their window (up to %.1f "
+                "px): the detector put them off the corner",
+                stats.moved_far, stats.max_far_move_px);
+  return s;
+}
+
+inline std::string grid_problem(const CalibrationTarget& target,
+                                const TargetObservation& observation, double bound) {
+  const GridCheck check = check_grid(target, observation, bound);
+  if (check.ok()) return {};
+  return std::to_string(check.bad) + " of " + std::to_string(check.checked) +
+         " corners off their grid: " + check.message;
+}
+
+inline std::string corner_problem(const Board& board, const std::vector<cv::Point2f>& found,
+                                  const RefineStats& stats, const CornerOptions& options) {
+  if (std::string problem = refine_problem(stats, options); !problem.empty()) return problem;
+  TargetObservation observation;
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    observation.ids.push_back(int(i));
+    observation.corners.emplace_back(found[i].x, found[i].y);
+  }
+  return grid_problem(CalibrationTarget::checkerboard(board.rows, board.cols, board.square),
+                      observation, options.grid_bound);
+}
 
 inline bool run_corner_detector(const cv::Mat& gray, const Board& board,
                                 const std::string& detector, std::vector<cv::Point2f>& found) {
@@ -221,8 +365,16 @@ inline CornerDetection find_corners(const cv::Mat& gray, const Board& board,
   std::vector<cv::Point2f> found;
   for (const auto& detector : order) {
     if (!detail::run_corner_detector(gray, board, detector, found)) continue;
+    RefineStats stats;
     if (options.subpix_half_window != 0)
-      refine_corners(gray, board, options.subpix_half_window, found);
+      stats = refine_corners(gray, board, options.subpix_half_window, found);
+    if (options.check) {
+      const std::string problem = detail::corner_problem(board, found, stats, options);
+      if (!problem.empty()) {
+        result.rejected.push_back(detector + ": " + problem);
+        continue;
+      }
+    }
     for (const auto& p : found) result.corners.emplace_back(p.x, p.y);
     result.detector = detector;
     return result;
@@ -233,6 +385,7 @@ inline CornerDetection find_corners(const cv::Mat& gray, const Board& board,
   cv::minMaxLoc(gray, &lo, &hi);
   result.failure = "no complete " + std::to_string(board.rows) + "x" + std::to_string(board.cols) +
                    " board found (tried " + tried + ")";
+  for (const auto& r : result.rejected) result.failure += "; rejected " + r;
   if (hi - lo < 60)
     result.failure +=
         "; grey levels span only " + std::to_string(int(hi - lo)) + " of 255: too little contrast";
@@ -272,9 +425,64 @@ bool all_visible(const Camera& camera, int width, int height, const Eigen::Isome
 
 }  // namespace detail
 
+namespace detail {
+
+/// The number of `points` that project validly, lie margin_px inside the image, at most
+/// max_angle off the axis and at most 80 degrees off the plane's normal, and the largest angle
+/// off the axis among them.
+template <class Camera>
+int count_visible(const Camera& camera, int width, int height, const Eigen::Isometry3d& T,
+                  const std::vector<Eigen::Vector3d>& points, double max_angle, double margin_px,
+                  double* widest = nullptr) {
+  const Eigen::Vector3d normal = T.linear().col(2);
+  const double cos_grazing = std::cos(80.0 * M_PI / 180.0);
+  int visible = 0;
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = T * p;
+    Eigen::Vector2d uv;
+    if (!camera.project(q, uv)) continue;
+    if (uv.x() < margin_px || uv.y() < margin_px || uv.x() > width - 1 - margin_px ||
+        uv.y() > height - 1 - margin_px)
+      continue;
+    const Eigen::Vector3d d = q.normalized();
+    const double angle = std::acos(std::clamp(d.z(), -1.0, 1.0));
+    if (angle > max_angle || std::abs(d.dot(normal)) < cos_grazing) continue;
+    ++visible;
+    if (widest) *widest = std::max(*widest, angle);
+  }
+  return visible;
+}
+
+/// A rotation that faces the viewing direction `dir` (plane z along it), rolled by `roll` about
+/// it, then tilted by `tilt` about an axis at `tilt_axis_angle`, perpendicular to it.
+inline Eigen::Matrix3d facing(const Eigen::Vector3d& dir, double tilt, double tilt_axis_angle,
+                              double roll) {
+  const Eigen::Vector3d any =
+      std::abs(dir.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d bx = any.cross(dir).normalized();
+  Eigen::Matrix3d face;
+  face << bx, dir.cross(bx), dir;
+  const Eigen::Vector3d tilt_axis =
+      std::cos(tilt_axis_angle) * face.col(0) + std::sin(tilt_axis_angle) * face.col(1);
+  return Eigen::AngleAxisd(tilt, tilt_axis).toRotationMatrix() * face *
+         Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
+}  // namespace detail
+
 template <class Camera>
 std::vector<Eigen::Isometry3d> random_board_poses(const Camera& camera, int width, int height,
                                                   const Board& board, const PoseSampling& s) {
+  return random_planar_poses(camera, width, height,
+                             PlanarShape{board.points(), board.outline(s.outline_squares),
+                                         board.centre(), board.diagonal()},
+                             s);
+}
+
+template <class Camera>
+std::vector<Eigen::Isometry3d> random_planar_poses(const Camera& camera, int width, int height,
+                                                   const PlanarShape& shape,
+                                                   const PoseSampling& s) {
   std::mt19937 rng(s.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const double max_angle = s.max_angle_deg * M_PI / 180.0;
@@ -294,14 +502,15 @@ std::vector<Eigen::Isometry3d> random_board_poses(const Camera& camera, int widt
     }
   }
   reach = std::min(reach, max_angle);
-  const auto corners = board.points();
-  const auto outline = board.outline(s.outline_squares);
-  const int num_oblique = int(std::lround(s.oblique_share * s.num_views));
+  const auto& corners = shape.points;
+  const auto& outline = shape.outline;
+  const int num_partial = int(std::lround(s.partial_share * s.num_views));
+  const int num_whole = s.num_views - num_partial;
+  const int num_oblique = int(std::lround(s.oblique_share * num_whole));
   std::vector<Eigen::Isometry3d> poses;
-  for (int view = 0; view < s.num_views; ++view) {
+  for (int view = 0; view < num_whole; ++view) {
     // Spread the oblique views through the sequence rather than bunching them at its end.
-    const bool oblique =
-        (view * num_oblique) / s.num_views != ((view + 1) * num_oblique) / s.num_views;
+    const bool oblique = (view * num_oblique) / num_whole != ((view + 1) * num_oblique) / num_whole;
     bool found = false;
     for (int attempt = 0; attempt < 20000 && !found; ++attempt) {
       // The board's centre: through a random pixel, near the edge of what the image sees for an
@@ -319,30 +528,50 @@ std::vector<Eigen::Isometry3d> random_board_poses(const Camera& camera, int widt
       const double shrink = oblique ? 0.6 : 1.0;
       const double size =
           shrink * (s.min_size_deg + (s.max_size_deg - s.min_size_deg) * unit(rng)) * M_PI / 180.0;
-      const double distance = board.diagonal() / (2.0 * std::tan(0.5 * size));
+      const double distance = shape.diagonal / (2.0 * std::tan(0.5 * size));
       // Facing the camera (board z along the viewing ray), rolled, then tilted about an axis
       // perpendicular to the ray.
-      const Eigen::Vector3d any =
-          std::abs(dir.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
-      const Eigen::Vector3d bx = any.cross(dir).normalized();
-      Eigen::Matrix3d face;
-      face << bx, dir.cross(bx), dir;
       const double tilt = (oblique ? 35.0 + 30.0 * unit(rng) : 30.0 * unit(rng)) * M_PI / 180.0;
       const double tilt_axis_angle = 2.0 * M_PI * unit(rng);
-      const Eigen::Vector3d tilt_axis =
-          std::cos(tilt_axis_angle) * face.col(0) + std::sin(tilt_axis_angle) * face.col(1);
-      const Eigen::Matrix3d R =
-          Eigen::AngleAxisd(tilt, tilt_axis).toRotationMatrix() * face *
-          Eigen::AngleAxisd(2.0 * M_PI * unit(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const double roll = 2.0 * M_PI * unit(rng);
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-      T.linear() = R;
-      T.translation() = distance * dir - R * board.centre();
+      T.linear() = detail::facing(dir, tilt, tilt_axis_angle, roll);
+      T.translation() = distance * dir - T.linear() * shape.centre;
       found = detail::all_visible(camera, width, height, T, corners, max_angle, s.margin_px) &&
-              (s.outline_squares <= 0.0 ||
+              (s.outline_squares <= 0.0 || outline.empty() ||
                detail::all_visible(camera, width, height, T, outline, max_angle, s.margin_px));
       if (found) poses.push_back(T);
     }
     if (!found) throw std::runtime_error("random_board_poses: no visible pose found");
+  }
+  // Partial views: the centre near the edge of what the image sees, or past the lens's rim.
+  const double min_angle = s.partial_min_angle_deg * M_PI / 180.0;
+  const double theta_max = max_angle + 10.0 * M_PI / 180.0;
+  for (int view = 0; view < num_partial; ++view) {
+    bool found = false;
+    for (int attempt = 0; attempt < 20000 && !found; ++attempt) {
+      const double theta = 0.8 * reach + (theta_max - 0.8 * reach) * unit(rng);
+      const double phi = 2.0 * M_PI * unit(rng);
+      const Eigen::Vector3d dir(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi),
+                                std::cos(theta));
+      const double size = std::min(
+          2.6, s.partial_size_scale *
+                   (s.min_size_deg + (s.max_size_deg - s.min_size_deg) * unit(rng)) * M_PI / 180.0);
+      const double distance = shape.diagonal / (2.0 * std::tan(0.5 * size));
+      const double tilt = 50.0 * unit(rng) * M_PI / 180.0;
+      const double tilt_axis_angle = 2.0 * M_PI * unit(rng);
+      const double roll = 2.0 * M_PI * unit(rng);
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = detail::facing(dir, tilt, tilt_axis_angle, roll);
+      T.translation() = distance * dir - T.linear() * shape.centre;
+      double widest = 0;
+      const int visible =
+          detail::count_visible(camera, width, height, T, corners, max_angle, s.margin_px, &widest);
+      const double share = double(visible) / double(corners.size());
+      found = share >= s.partial_min_share && share <= s.partial_max_share && widest >= min_angle;
+      if (found) poses.push_back(T);
+    }
+    if (!found) throw std::runtime_error("random_planar_poses: no partial view found");
   }
   return poses;
 }
@@ -370,16 +599,28 @@ std::vector<Eigen::Vector2d> project_corners(const Camera& camera, const Board& 
 template <class Camera>
 cv::Mat render_board(const Camera& camera, int width, int height, const Board& board,
                      const Eigen::Isometry3d& T_cam_board, const RenderOptions& o) {
-  const Eigen::Matrix3d R = T_cam_board.linear();
-  const Eigen::Vector3d t = T_cam_board.translation();
-  const Eigen::Vector3d normal = R.col(2);
-  const double plane = normal.dot(t);  // the board plane: normal . p = plane
-  const double cos_max = std::cos(o.max_angle_deg * M_PI / 180.0);
   const double sq = board.square;
   // The printed sheet: the squares span one square beyond the inner corners, the white margin
   // one more.
   const double sheet_x0 = -2 * sq, sheet_x1 = (board.cols + 1) * sq;
   const double sheet_y0 = -2 * sq, sheet_y1 = (board.rows + 1) * sq;
+  auto texture = [&](double x, double y) -> double {
+    if (x < sheet_x0 || x >= sheet_x1 || y < sheet_y0 || y >= sheet_y1) return -1.0;
+    const int i = int(std::floor(x / sq)), j = int(std::floor(y / sq));
+    if (i < -1 || i > board.cols - 1 || j < -1 || j > board.rows - 1) return o.white;
+    return ((i + j) & 1) == 0 ? o.black : o.white;
+  };
+  return render_texture(camera, width, height, texture, T_cam_board, o);
+}
+
+template <class Camera, class Texture>
+cv::Mat render_texture(const Camera& camera, int width, int height, const Texture& texture,
+                       const Eigen::Isometry3d& T_cam_board, const RenderOptions& o) {
+  const Eigen::Matrix3d R = T_cam_board.linear();
+  const Eigen::Vector3d t = T_cam_board.translation();
+  const Eigen::Vector3d normal = R.col(2);
+  const double plane = normal.dot(t);  // the board plane: normal . p = plane
+  const double cos_max = std::cos(o.max_angle_deg * M_PI / 180.0);
 
   // The grey level seen at image point uv: black outside the lens's field of view.
   auto sample = [&](double u, double v) -> double {
@@ -389,11 +630,8 @@ cv::Mat render_board(const Camera& camera, int width, int height, const Board& b
     const double lambda = plane / denom;
     if (!(std::abs(denom) > 1e-12) || !(lambda > 0.0)) return o.background;
     const Eigen::Vector3d b = R.transpose() * (lambda * ray - t);
-    if (b.x() < sheet_x0 || b.x() >= sheet_x1 || b.y() < sheet_y0 || b.y() >= sheet_y1)
-      return o.background;
-    const int i = int(std::floor(b.x() / sq)), j = int(std::floor(b.y() / sq));
-    if (i < -1 || i > board.cols - 1 || j < -1 || j > board.rows - 1) return o.white;
-    return ((i + j) & 1) == 0 ? o.black : o.white;
+    const double level = texture(b.x(), b.y());
+    return level < 0 ? o.background : level;
   };
 
   // Adaptive supersampling: the texture is piecewise constant, so a pixel is sampled s x s times

@@ -25,6 +25,7 @@
 #include "fishproj/calib/detail/initialization.hpp"
 #include "fishproj/calib/detail/reprojection_cost.hpp"
 #include "fishproj/calib/detail/view_checks.hpp"
+#include "fishproj/calib/target.hpp"
 #include "fishproj/camera/any_camera.hpp"
 
 namespace fishproj {
@@ -35,14 +36,6 @@ namespace fishproj {
 class CalibrationError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
-};
-
-/// One view of a planar calibration target: the target's points in its own frame (metres, in
-/// the z = 0 plane) and where they were seen in the image (pixels; pixel centres at integer
-/// coordinates, as OpenCV's corner detectors return them).
-struct CalibrationView {
-  std::vector<Eigen::Vector3d> board_points;
-  std::vector<Eigen::Vector2d> corners;
 };
 
 enum class RobustLoss { kNone, kHuber, kCauchy };
@@ -59,6 +52,10 @@ struct CalibrationOptions {
   /// max(outlier_sigmas * sigma, outlier_min_px), sigma estimated robustly from the median.
   double outlier_sigmas = 5.0;
   double outlier_min_px = 0.5;
+  /// A view is reported as an outlier (CalibrationResult::outlier_views) when its RMS exceeds
+  /// max(outlier_view_ratio * the median view RMS, outlier_view_min_px).
+  double outlier_view_ratio = 3.0;
+  double outlier_view_min_px = 0.2;
   bool autodiff = false;     ///< Jets instead of the models' closed-form Jacobians
   bool covariance = true;    ///< compute the parameters' standard deviations
   int max_iterations = 200;  ///< Levenberg-Marquardt iterations
@@ -95,6 +92,11 @@ struct CalibrationResult {
   double sigma_px = 0;  ///< robust per-coordinate noise estimate: median |r| / sqrt(2 ln 2)
   double outlier_threshold_px = 0;
   std::vector<CalibrationOutlier> outliers;
+  /// Views whose RMS is far above the others' (CalibrationOptions::outlier_view_ratio), worst
+  /// first: a misdetected target, or one that moved or bent. Calibrate again without them to
+  /// see whether they pulled the fit.
+  std::vector<int> outlier_views;
+  double outlier_view_threshold_px = 0;
   /// Another local minimum calibrate() found (DS: on the other side of xi = 0), and how much
   /// worse it fits: delta chi^2 = 2 (its cost - the returned one's) / sigma^2, negative when
   /// the tie rule (CalibrationOptions::tie_delta_chi2) preferred the returned one. Below about
@@ -141,9 +143,24 @@ template <template <class> class ModelT>
 CalibrationResult calibrate(int width, int height, const std::vector<CalibrationView>& views,
                             const CalibrationOptions& options = {});
 
-/// The same with the model chosen by name: "ds", "kb4", "equidistant" (or "ef"), "pinhole".
+/// The same with the model chosen by name: "ds", "kb4", "equidistant" (or "ef"), "pinhole",
+/// "ucm", "eucm", "fov", "radtan", "omni".
 inline CalibrationResult calibrate(std::string_view model, int width, int height,
                                    const std::vector<CalibrationView>& views,
+                                   const CalibrationOptions& options = {});
+
+/// The same from what was seen of a target: one observation per image, each the ids of the
+/// corners identified there (any subset of the target: an AprilGrid or ChArUco board seen in
+/// part counts) with their pixels; view v of the result is observations[v].
+/// \throws CalibrationError as above, and for an observation with an observation_problem() or a
+/// coverage_problem(), or a target with a CalibrationTarget::problem().
+template <template <class> class ModelT>
+CalibrationResult calibrate(int width, int height, const CalibrationTarget& target,
+                            const std::vector<TargetObservation>& observations,
+                            const CalibrationOptions& options = {});
+inline CalibrationResult calibrate(std::string_view model, int width, int height,
+                                   const CalibrationTarget& target,
+                                   const std::vector<TargetObservation>& observations,
                                    const CalibrationOptions& options = {});
 
 // ---------------------------------------------------------------------------------------------
@@ -214,6 +231,34 @@ inline double median_sigma(const std::vector<std::vector<Eigen::Vector2d>>& resi
   return lengths[lengths.size() / 2] / std::sqrt(2.0 * std::log(2.0));
 }
 
+/// The views whose RMS exceeds max(outlier_view_ratio * the median view RMS,
+/// outlier_view_min_px), worst first; the views' RMS and the threshold go to `rms` and
+/// `threshold` when given.
+inline std::vector<int> outlier_views(const std::vector<std::vector<Eigen::Vector2d>>& residuals,
+                                      const CalibrationOptions& o,
+                                      std::vector<double>* rms = nullptr,
+                                      double* threshold = nullptr) {
+  std::vector<double> view_rms;
+  for (const auto& view : residuals) {
+    double sum = 0;
+    for (const auto& r : view) sum += r.squaredNorm();
+    view_rms.push_back(std::sqrt(sum / double(view.size())));
+  }
+  std::vector<double> sorted = view_rms;
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2),
+                   sorted.end());
+  const double bound =
+      std::max(o.outlier_view_ratio * sorted[sorted.size() / 2], o.outlier_view_min_px);
+  std::vector<int> out;
+  for (std::size_t v = 0; v < view_rms.size(); ++v)
+    if (view_rms[v] > bound) out.push_back(int(v));
+  std::sort(out.begin(), out.end(),
+            [&](int a, int b) { return view_rms[std::size_t(a)] > view_rms[std::size_t(b)]; });
+  if (rms) *rms = view_rms;
+  if (threshold) *threshold = bound;
+  return out;
+}
+
 /// Residual statistics, outliers and the standard deviations of `result` (which holds the
 /// residuals already); `covariance` is the ambient covariance of the intrinsics block from
 /// Ceres (unit residual variance), empty when not available.
@@ -228,7 +273,6 @@ inline void fill_statistics(const CalibrationOptions& o, int num_free,
       sum += r.squaredNorm();
       lengths.push_back(r.norm());
     }
-    result.view_rms_px.push_back(std::sqrt(sum / double(view.size())));
     total += sum;
   }
   result.rms_px = std::sqrt(total / double(lengths.size()));
@@ -252,6 +296,23 @@ inline void fill_statistics(const CalibrationOptions& o, int num_free,
     const double variance = inlier_sum / dof;  // per-coordinate residual variance
     result.std_devs = (covariance->diagonal().cwiseMax(0.0) * variance).cwiseSqrt();
   }
+  result.outlier_views =
+      outlier_views(result.residuals, o, &result.view_rms_px, &result.outlier_view_threshold_px);
+}
+
+/// The views of observations of a target. \throws CalibrationError naming the observation.
+inline std::vector<CalibrationView> target_views(
+    const CalibrationTarget& target, const std::vector<TargetObservation>& observations) {
+  if (const std::string problem = target.problem(); !problem.empty())
+    fail(std::string("the ") + target.type_name() + " target: " + problem);
+  std::vector<CalibrationView> views;
+  for (std::size_t v = 0; v < observations.size(); ++v) {
+    std::string problem = observation_problem(target, observations[v]);
+    if (problem.empty()) problem = coverage_problem(target, observations[v]);
+    if (!problem.empty()) fail(view_name(v) + ": " + problem);
+    views.push_back(make_view(target, observations[v]));
+  }
+  return views;
 }
 
 }  // namespace detail::calib
@@ -359,8 +420,32 @@ CalibrationResult calibrate(int width, int height, const std::vector<Calibration
         Traits::preference(solutions[other].state.k) < Traits::preference(solutions[0].state.k))
       std::swap(chosen, other);
   }
-  const BundleState<typename Model::Params>& best = solutions[chosen].state;
+  BundleState<typename Model::Params> best = solutions[chosen].state;
   problem.set_state(best);
+  // A view far above the others may sit in a wrong minimum of its own pose (a view of a few
+  // corners of a target, whose pose the starting camera fixes poorly): its pose once more from
+  // the rays of the fitted camera, and the fit again, kept where it lowers the cost.
+  if (const std::vector<int> far = outlier_views(problem.residuals(board, corners), options);
+      !far.empty()) {
+    BundleState<typename Model::Params> again = best;
+    std::vector<Eigen::Vector3d> rays;
+    bool posed = true;
+    for (const int v : far) {
+      rays.resize(corners[std::size_t(v)].size());
+      for (std::size_t i = 0; i < rays.size() && posed; ++i)
+        posed = Model(best.k).unproject(corners[std::size_t(v)][i], rays[i]);
+      posed =
+          posed && pose_from_rays(board[std::size_t(v)], rays, again.poses[std::size_t(v)].data());
+    }
+    if (posed) {
+      problem.set_state(again);
+      const ceres::Solver::Summary retry = problem.solve(fixed, false, cb);
+      iterations += int(retry.iterations.size());
+      if (retry.IsSolutionUsable() && retry.final_cost < solutions[chosen].cost)
+        best = problem.state();
+    }
+    problem.set_state(best);
+  }
 
   CalibrationResult result;
   result.model = Model::kName;
@@ -380,6 +465,22 @@ CalibrationResult calibrate(int width, int height, const std::vector<Calibration
     result.other_minimum_delta_chi2 = 2 * (solutions[other].cost - solutions[chosen].cost) / sigma2;
   }
   return result;
+}
+
+template <template <class> class ModelT>
+CalibrationResult calibrate(int width, int height, const CalibrationTarget& target,
+                            const std::vector<TargetObservation>& observations,
+                            const CalibrationOptions& options) {
+  return calibrate<ModelT>(width, height, detail::calib::target_views(target, observations),
+                           options);
+}
+
+inline CalibrationResult calibrate(std::string_view model, int width, int height,
+                                   const CalibrationTarget& target,
+                                   const std::vector<TargetObservation>& observations,
+                                   const CalibrationOptions& options) {
+  return calibrate(model, width, height, detail::calib::target_views(target, observations),
+                   options);
 }
 
 inline CalibrationResult calibrate(std::string_view model, int width, int height,

@@ -300,7 +300,7 @@ inline std::string format_kalibr(const std::vector<CameraCalibration>& cameras,
         throw FileError(file, label + ".distortion_coeffs",
                         "k3 = " + detail::format_double(p[8]) +
                             " cannot be written: Kalibr's radtan has k1 k2 r1 r2 only (write "
-                            "an OpenCV or basalt file, or calibrate with k3 fixed at 0)");
+                            "an OpenCV file, or calibrate with k3 fixed at 0)");
       }
       distortion = "radtan";
       coeffs = {p[4], p[5], p[6], p[7]};
