@@ -146,6 +146,48 @@ TEST(TargetsRendered, CharucoThroughKannalaBrandt) {
       lens.params());
 }
 
+TEST(TargetsRendered, CharucoCornersOfOpenCVAreInFishprojsPixelConvention) {
+  // interpolateCornersCharuco's own corners, without cornerSubPix afterwards (which would move
+  // them back onto the corner): on average at the true corner, not half a pixel right and
+  // down of it (charuco_pixel_shift).
+  const auto& lens = fe::kb4_lens("tumvi_1024_kb4");
+  const auto camera = lens.camera();
+  const CalibrationTarget target = CalibrationTarget::charuco(6, 8, 0.04, 0.03, "DICT_5X5_100");
+  fe::PoseSampling sampling;
+  sampling.num_views = 2;
+  sampling.max_angle_deg = 60;
+  sampling.oblique_share = 0;
+  sampling.margin_px = 3;
+  sampling.min_size_deg = 50;
+  sampling.max_size_deg = 70;
+  sampling.seed = 5;
+  const auto poses = fe::random_target_poses(camera, lens.width, lens.height, target, sampling);
+  fe::TargetDetectionOptions options;
+  options.detector = "charuco";
+  options.subpix_half_window = 0;
+  options.fallback = false;
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  int n = 0;
+  for (std::size_t v = 0; v < poses.size(); ++v) {
+    fe::RenderOptions o;
+    o.seed = std::uint32_t(200 + v);
+    const cv::Mat image = fe::render_target(camera, lens.width, lens.height, target, poses[v], o);
+    const fe::TargetDetection found = fe::detect_target(image, target, options);
+    for (std::size_t i = 0; i < found.observation.ids.size(); ++i) {
+      Eigen::Vector2d truth;
+      ASSERT_TRUE(camera.project(poses[v] * target.point(found.observation.ids[i]), truth));
+      sum += found.observation.corners[i] - truth;
+      ++n;
+    }
+  }
+  ASSERT_GE(n, 40);
+  const Eigen::Vector2d mean = sum / n;
+  std::printf("charuco without cornerSubPix: %d corners, mean offset (%+.3f, %+.3f) px\n", n,
+              mean.x(), mean.y());
+  EXPECT_LT(std::abs(mean.x()), 0.15);
+  EXPECT_LT(std::abs(mean.y()), 0.15);
+}
+
 TEST(TargetsRendered, CharucoThroughDoubleSphereWithinItsUncertainty) {
   // The 35 corners of this ChArUco board leave DS's focal length uncertain by 0.25 % (its
   // trade-off with xi and alpha; the AprilGrid's 144 corners give 0.034 %): the fit cannot be

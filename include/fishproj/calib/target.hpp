@@ -363,7 +363,12 @@ inline std::string coverage_problem(const CalibrationTarget& target,
   };
   const auto rows = lines(per_row), cols = lines(per_col);
   if (rows >= 2 && cols >= 2) return {};
-  return "the corners lie along one " + std::string(rows < 2 ? "row" : "column") +
+  // Neither direction holding two lines: the corners lie along the line that holds the most.
+  const auto most = [](const std::vector<int>& counts) {
+    return counts.empty() ? 0 : *std::max_element(counts.begin(), counts.end());
+  };
+  const bool along_row = rows < 2 && (cols >= 2 || most(per_row) >= most(per_col));
+  return "the corners lie along one " + std::string(along_row ? "row" : "column") +
          " of the grid (" + std::to_string(rows) + " rows and " + std::to_string(cols) +
          " columns hold two or more): they do not fix the target's pose";
 }
