@@ -363,7 +363,7 @@ Count count(const StudyScene& scene, const std::vector<fishproj::examples::Detec
 }
 
 void detection_study(const cv::Mat& rgb, const cv::Mat& ceiling_rgb, const std::string& model_dir,
-                     const std::string& table_path) {
+                     double pixels_per_radian, const std::string& table_path) {
   namespace ex = fishproj::examples;
   const auto photo = fishproj::interop::view<const std::uint8_t>(rgb);
   std::vector<StudyScene> scenes;
@@ -454,6 +454,7 @@ void detection_study(const cv::Mat& rgb, const cv::Mat& ceiling_rgb, const std::
           ex::DetectOptions o;
           o.views = set;
           o.view.pinhole_fov_deg = fov;
+          o.view.pixels_per_radian = pixels_per_radian;
           if (known) {
             o.view.up = scene.up;
           } else {
@@ -515,6 +516,7 @@ void detection_study(const cv::Mat& rgb, const cv::Mat& ceiling_rgb, const std::
                   known ? "known" : (use_hog ? "12 rolls" : "not known"), views.size(), c.found,
                   scene.truth.size(), c.duplicates, c.others, (layout_ms + detect_ms) / 1000);
               table += line;
+              std::fprintf(stderr, "%s", line);
             }
           }
         }
@@ -555,6 +557,11 @@ int main(int argc, char** argv) {
   app.add_flag("--rolled", run_rolled, "run the rolled consistency experiment instead");
   app.add_flag("--detection-study", run_detection,
                "measure the view sets and the merging rules instead");
+  double view_resolution = 0;
+  app.add_option("--view-resolution", view_resolution,
+                 "--detection-study: the views' pixels per radian (0: the lens's own on its axis)")
+      ->check(fishproj::examples::finite_non_negative())
+      ->capture_default_str();
   app.add_option("--table", table, "experiment: Markdown table to write");
   app.add_option("--picture", picture, "experiment: PNG of the crops at the widest angle");
   app.add_option("--model-dir", model_dir, "folder of the BlazePose models")->capture_default_str();
@@ -590,7 +597,7 @@ int main(int argc, char** argv) {
     } else if (run_rolled) {
       rolled_experiment(rgb, model_dir, network, anti_alias, table);
     } else if (run_detection) {
-      detection_study(rgb, read_photo(ceiling_photo_path), model_dir, table);
+      detection_study(rgb, read_photo(ceiling_photo_path), model_dir, view_resolution, table);
     } else {
       make_sample(rgb, read_photo(ceiling_photo_path), out_dir);
     }

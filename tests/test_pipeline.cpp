@@ -360,6 +360,14 @@ TEST_F(PipelineTest, PeopleAreEstimatedEachOnTheirOwn) {
   EXPECT_TRUE(o.people.empty());
   ASSERT_EQ(o.skipped.size(), 3u);
   EXPECT_NE(o.skipped[2].reason.find("no std::exception"), std::string::npos);
+  // A network whose outputs cannot be read is a wrong model, not one person's failure.
+  struct WrongModel {
+    CropOptions crop_options() const { return {}; }
+    CropPrediction predict(const ImageView<const std::uint8_t>&) {
+      throw NetworkLayoutError("the output layout does not match");
+    }
+  } wrong;
+  EXPECT_THROW(estimate_people(wrong, camera, image.view(), regions, options), NetworkLayoutError);
   options.min_presence = 1.5;
   EXPECT_THROW(estimate_people(crowd, camera, image.view(), regions, options),
                std::invalid_argument);

@@ -220,7 +220,7 @@ class OnnxPoseNetwork {
     net_.forward(outs, net_.getUnconnectedOutLayersNames());
     const int j = int(names_.size());
     const auto bad = [&](const std::string& what) {
-      return std::runtime_error(name_ + ": the output layout does not match: " + what +
+      return NetworkLayoutError(name_ + ": the output layout does not match: " + what +
                                 " (expected [1, J, 2] pixels, [1, J, 3] mm and optionally "
                                 "[1, J] confidences with J = " +
                                 std::to_string(j) + " joint names)");

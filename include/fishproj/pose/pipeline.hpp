@@ -119,6 +119,13 @@ PersonEstimate estimate_person(Network& network, const InputCamera& input,
   return estimate_person(network, input, image, PersonRegion{box, std::nullopt}, options);
 }
 
+/// Thrown by a network whose outputs cannot be read at all (their number or sizes are not what
+/// its adapter expects): a wrong model, not one person's failure, so estimate_people() lets it
+/// through instead of skipping every person with the same reason.
+struct NetworkLayoutError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 /// Options of estimate_people().
 struct PeopleOptions {
   PersonOptions person;
@@ -148,7 +155,7 @@ struct PeopleEstimate {
 /// whose network run or solve throws (whatever it throws), or whose pose has a presence below
 /// options.min_presence goes into `skipped` with the reason, and the others go on.
 /// \throws std::invalid_argument for an image that is not 8-bit RGB, or min_presence outside
-/// [0, 1] (not per person: nobody could be estimated).
+/// [0, 1], and the network's NetworkLayoutError (not per person: nobody could be estimated).
 template <class Network, class InputCamera>
 PeopleEstimate estimate_people(Network& network, const InputCamera& input,
                                const ImageView<const std::uint8_t>& image,
@@ -256,6 +263,8 @@ PeopleEstimate estimate_people(Network& network, const InputCamera& input,
       }
       out.people.push_back(std::move(e));
       out.indices.push_back(i);
+    } catch (const NetworkLayoutError&) {
+      throw;
     } catch (const std::invalid_argument& e) {
       skip(e.what(), true);
     } catch (const std::exception& e) {
