@@ -163,12 +163,26 @@ if(FISHPROJ_BUILD_TESTS)
                    --camera ${_camera} --detect hog --tilt 0 --out ${_out}/poses_detect.json)
   set_tests_properties(example.pose.detect PROPERTIES DEPENDS example.make_sample
                        PASS_REGULAR_EXPRESSION "person 0: [A-Z]+ crop.*score")
+  # With tracking (the default): both people of the sample stream keep ids 0 and 1 on all 6
+  # frames, the detector runs on frame 0 alone (then the tracks' crops carry them), no track's
+  # root ray turns by 5 deg or more between frames (the two people are 23 deg apart; the steps
+  # are up to 1.2 deg; tests/python/check_tracks.py), and 1 and 2 threads give the same bytes. With
+  # --smooth off the first frame is the same (a filter returns its first sample as it is) and the
+  # third is not. With --detect-interval 2 the detector runs on frames 0, 2 and 4 and the ids
+  # stay. --tracking off: frames in parallel, no ids.
+  set(_check_tracks "/usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/python/check_tracks.py")
   add_test(NAME example.pose.stream_threads
-           COMMAND sh -c "set -e; for n in 1 2; do \"$0\" \"$@\" --threads $n --out ${_stream}/t$n.jsonl --overlay-video ${_stream}/t$n.mp4; done; test $(wc -l < ${_stream}/t1.jsonl) -eq 6; cmp ${_stream}/t1.jsonl ${_stream}/t2.jsonl; test \"$(grep -o '\"frame\":[0-9]*' ${_stream}/t1.jsonl | cut -d: -f2 | tr '\\n' ' ')\" = \"$(seq 0 5 | tr '\\n' ' ')\"; test -s ${_stream}/t2.mp4; echo stream ok"
+           COMMAND sh -c "set -e; for n in 1 2; do \"$0\" \"$@\" --threads $n --out ${_stream}/t$n.jsonl --overlay-video ${_stream}/t$n.mp4; done; test $(wc -l < ${_stream}/t1.jsonl) -eq 6; cmp ${_stream}/t1.jsonl ${_stream}/t2.jsonl; test \"$(grep -o '\"frame\":[0-9]*' ${_stream}/t1.jsonl | cut -d: -f2 | tr '\\n' ' ')\" = \"$(seq 0 5 | tr '\\n' ' ')\"; test -s ${_stream}/t2.mp4; ${_check_tracks} ${_stream}/t1.jsonl --frames 6 --ids 0,1 --detector-frames 0; \"$0\" \"$@\" --smooth off --max-frames 3 --out ${_stream}/raw.jsonl; test \"$(head -1 ${_stream}/raw.jsonl)\" = \"$(head -1 ${_stream}/t1.jsonl)\"; test \"$(sed -n 3p ${_stream}/raw.jsonl)\" != \"$(sed -n 3p ${_stream}/t1.jsonl)\"; echo stream ok"
                    $<TARGET_FILE:fishproj_pose> --video ${_stream}/vtest_ds.avi
                    --camera ${_camera} --detect hog --tilt 20)
   set_tests_properties(example.pose.stream_threads PROPERTIES DEPENDS example.make_sample.video
-                       PASS_REGULAR_EXPRESSION "stream ok")
+                       PASS_REGULAR_EXPRESSION "tracks ok.*stream ok")
+  add_test(NAME example.pose.stream_detect_interval
+           COMMAND sh -c "set -e; \"$0\" \"$@\" --detect-interval 2 --out ${_stream}/interval.jsonl; ${_check_tracks} ${_stream}/interval.jsonl --frames 6 --ids 0,1 --detector-frames 0,2,4; \"$0\" \"$@\" --tracking off --max-frames 2 --threads 2 --out ${_stream}/off.jsonl; test $(grep -c '\"people\":\\[{' ${_stream}/off.jsonl) -eq 2; test $(grep -c 'track_id' ${_stream}/off.jsonl) -eq 0; echo interval ok"
+                   $<TARGET_FILE:fishproj_pose> --video ${_stream}/vtest_ds.avi
+                   --camera ${_camera} --detect hog --tilt 20)
+  set_tests_properties(example.pose.stream_detect_interval PROPERTIES
+                       DEPENDS example.make_sample.video PASS_REGULAR_EXPRESSION "tracks ok.*interval ok")
   add_test(NAME example.pose.stream_broken_frame
            COMMAND sh -c "set -e; rm -rf ${_stream}/folder; mkdir -p ${_stream}/folder; cp ${_out}/sample/basketball_ds.png ${_stream}/folder/a.png; echo broken > ${_stream}/folder/b.png; cp ${_out}/sample/basketball_ds.png ${_stream}/folder/c.png; \"$0\" \"$@\" 2> ${_stream}/folder.log; cat ${_stream}/folder.log; grep -q 'frame 1 (.*b.png): cannot read image' ${_stream}/folder.log; test $(wc -l < ${_stream}/folder.jsonl) -eq 3; test $(grep -c '\"error\"' ${_stream}/folder.jsonl) -eq 1; sed -n 3p ${_stream}/folder.jsonl | grep -q '\"people\":\\[{'; echo folder ok"
                    $<TARGET_FILE:fishproj_pose> --images ${_stream}/folder --camera ${_camera}
@@ -264,4 +278,18 @@ if(FISHPROJ_BUILD_TESTS)
   fishproj_pose_stream_fails(bad_pinhole_fov "--pinhole-fov must be in .0, 170."
                              --image ${_out}/sample/basketball_ds.png --detect hog
                              --pinhole-fov 180)
+  # The tracking options' bad values and misuses.
+  fishproj_pose_stream_fails(detect_interval_zero "--detect-interval must be at least 1, not 0"
+                             --video ${_stream}/vtest_ds.avi --detect hog --detect-interval 0)
+  fishproj_pose_stream_fails(detect_interval_negative
+                             "--detect-interval must be at least 1, not -3"
+                             --video ${_stream}/vtest_ds.avi --detect hog --detect-interval -3)
+  fishproj_pose_stream_fails(tracking_with_image "--tracking, --detect-interval and --smooth are for"
+                             --image ${_out}/sample/basketball_ds.png --detect hog --tracking on)
+  fishproj_pose_stream_fails(bad_tracking "--tracking must be on or off, not .yes."
+                             --video ${_stream}/vtest_ds.avi --detect hog --tracking yes)
+  fishproj_pose_stream_fails(interval_without_tracking
+                             "--detect-interval and --smooth on need --tracking on"
+                             --video ${_stream}/vtest_ds.avi --detect hog --tracking off
+                             --detect-interval 5)
 endif()

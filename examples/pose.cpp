@@ -14,6 +14,7 @@
 //                 [--runtime opencv|xnnpack] [--network-threads N]
 //                 [--overlay overlay.png] [--crops DIR] [--verbose]
 //                 [--threads N] [--max-frames N] [--fps F] [--overlay-video out.mp4]
+//                 [--tracking on|off] [--detect-interval N] [--smooth on|off]
 //
 // Per person: the projection (the hybrid rule on the box's MBBA by default), the crop camera
 // (aligned to the detector's keypoints where it gives them, else the box's with the world's up
@@ -29,11 +30,18 @@
 // frame that could not be read or processed, "frame", "time_s", "image" and "error" (reported on
 // stderr too; the stream goes on). Progress on stderr: a bar redrawn in place on a terminal, a
 // plain line every 5 s otherwise (logs). --verbose's stage times are for --image only.
+//
+// Streams follow people from frame to frame (--tracking on, the default; Following below): each
+// person gets a "track_id", the detector runs only when DetectSchedule says, the other people
+// come from crops made of their last landmarks. --tracking off runs the detector on every frame,
+// frames in parallel, without ids.
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -42,8 +50,14 @@
 #include <fishproj/fishproj.hpp>
 #include <fishproj/interop/opencv.hpp>
 #include <fishproj/io/formats.hpp>
+#include <fishproj/pose/detect_schedule.hpp>
+#include <fishproj/pose/landmark_roi.hpp>
+#include <fishproj/pose/one_euro.hpp>
 #include <fishproj/pose/pipeline.hpp>
+#include <fishproj/pose/tracker.hpp>
 #include <fstream>
+#include <limits>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
@@ -97,7 +111,7 @@ struct Settings {
   std::string network_name, model_dir, model_path, joint_names_path, detect_spec;
   int model_size = 256;
   double model_margin = 0.1;
-  std::vector<fishproj::Box> boxes;  ///< given boxes, where there is no detector
+  std::vector<fishproj::Box> boxes;       ///< given boxes, where there is no detector
   ex::DetectOptions detect;               ///< its view.up: the world's up where it is known
   ex::OnnxDetectorOptions onnx_detector;  ///< of --detect onnx:FILE
   fishproj::PeopleOptions people;
@@ -112,6 +126,11 @@ struct FrameOutput {
   std::vector<double> scores;
   std::vector<fishproj::SkippedPerson> skipped;  ///< the people left out, and why
   std::vector<double> skipped_scores;
+  /// With tracking: each person's track id, whether a track's crop found them (else the
+  /// detector), and the frame's "tracking" object; empty and null without.
+  std::vector<int> track_ids;
+  std::vector<char> from_track;
+  nlohmann::json tracking;
 };
 
 /// The network and the detector of one thread (cv::dnn::Net is not thread-safe).
@@ -146,46 +165,21 @@ class Worker {
   const ex::DetectOptions& detect_options() const { return detect_; }
   const std::vector<std::string>& joint_names() const { return names_; }
   std::string detector_name() const { return detector_ ? detector_->name() : std::string(); }
+  double crop_margin() const {
+    return std::visit([](const auto& net) { return net.crop_options().margin; }, *network_);
+  }
 
   /// The people in `rgb` (the camera's size, checked by the caller). A given box that no crop
   /// can be made of is an error of the boxes file (std::invalid_argument); everything else that
   /// fails for one person skips that person.
   FrameOutput run(const cv::Mat& rgb, const fishproj::AnyCamera<double>& camera, bool verbose) {
-    std::vector<ex::Detection> detections;
-    if (detector_) {
-      const auto start = std::chrono::steady_clock::now();
-      if (!views_) {  // made once per worker: the layout tests the sensor's rim around each centre
-        views_ = ex::detection_views(camera, Eigen::Vector2i(rgb.cols, rgb.rows), detect_);
-      }
-      detections = ex::detect_fisheye(*detector_, rgb, camera, *views_, detect_);
-      if (verbose) {
-        std::printf(
-            "detection: %s on the %s (%zu views), %zu people, %.1f ms\n", detector_->name().c_str(),
-            std::string(ex::to_string(detect_.views)).c_str(), views_->size(), detections.size(),
-            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-                .count());
-      }
-    } else {
-      for (const fishproj::Box& b : settings_.boxes) {
-        detections.push_back({b, std::nan(""), {}});
-      }
-    }
+    const std::vector<ex::Detection> detections = detect(rgb, camera, verbose);
     std::vector<fishproj::PersonRegion> regions;
     for (const ex::Detection& d : detections) regions.push_back({d.box, d.roi});
-    const auto view = fishproj::interop::view<const std::uint8_t>(rgb);
-    fishproj::PeopleEstimate people;
-    std::visit(
-        [&](auto& net) {
-          UprightNetwork upright(net, settings_.up);
-          people = fishproj::estimate_people(upright, camera, view, regions, settings_.people);
-        },
-        *network_);
+    const fishproj::PeopleEstimate people = estimate(rgb, camera, regions);
     FrameOutput out;
     for (const fishproj::SkippedPerson& k : people.skipped) {
-      if (!detector_ && k.bad_region) {
-        throw std::invalid_argument("box " + std::to_string(k.index) + " " + ex::box_text(k.box) +
-                                    ": " + k.reason);
-      }
+      check_given_box(k);
       out.skipped.push_back(k);
       out.skipped_scores.push_back(detections[k.index].score);
     }
@@ -205,6 +199,54 @@ class Worker {
     return out;
   }
 
+  /// The detector's people in `rgb`, or the given boxes (score NaN).
+  std::vector<ex::Detection> detect(const cv::Mat& rgb, const fishproj::AnyCamera<double>& camera,
+                                    bool verbose) {
+    std::vector<ex::Detection> detections;
+    if (detector_) {
+      const auto start = std::chrono::steady_clock::now();
+      if (!views_) {  // made once per worker: the layout tests the sensor's rim around each centre
+        views_ = ex::detection_views(camera, Eigen::Vector2i(rgb.cols, rgb.rows), detect_);
+      }
+      detections = ex::detect_fisheye(*detector_, rgb, camera, *views_, detect_);
+      if (verbose) {
+        std::printf(
+            "detection: %s on the %s (%zu views), %zu people, %.1f ms\n", detector_->name().c_str(),
+            std::string(ex::to_string(detect_.views)).c_str(), views_->size(), detections.size(),
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                .count());
+      }
+    } else {
+      for (const fishproj::Box& b : settings_.boxes) {
+        detections.push_back({b, std::nan(""), {}});
+      }
+    }
+    return detections;
+  }
+
+  /// estimate_people() of `regions` in `rgb` with this worker's network.
+  fishproj::PeopleEstimate estimate(const cv::Mat& rgb, const fishproj::AnyCamera<double>& camera,
+                                    const std::vector<fishproj::PersonRegion>& regions) {
+    const auto view = fishproj::interop::view<const std::uint8_t>(rgb);
+    fishproj::PeopleEstimate people;
+    std::visit(
+        [&](auto& net) {
+          UprightNetwork upright(net, settings_.up);
+          people = fishproj::estimate_people(upright, camera, view, regions, settings_.people);
+        },
+        *network_);
+    return people;
+  }
+
+  /// A given box that no crop can be made of is an error of the boxes file.
+  /// \throws std::invalid_argument for such a box.
+  void check_given_box(const fishproj::SkippedPerson& k) const {
+    if (!detector_ && k.bad_region) {
+      throw std::invalid_argument("box " + std::to_string(k.index) + " " + ex::box_text(k.box) +
+                                  ": " + k.reason);
+    }
+  }
+
  private:
   Settings settings_;
   std::unique_ptr<std::variant<ex::BlazePoseNetwork, ex::OnnxPoseNetwork>> network_;
@@ -213,6 +255,220 @@ class Worker {
   std::optional<std::vector<fishproj::CropCamera<double>>> views_;
   std::string label_;
   std::vector<std::string> names_;
+};
+
+using Workers = tbb::enumerable_thread_specific<std::unique_ptr<Worker>>;
+
+/// Options of Following. The defaults were measured on the sample stream (README, "Following
+/// people"): the detector every 10 frames (from 10 to 5, 3 more of HOG's 96 people for 14 % more
+/// CPU time; to 20, 15 fewer for 17 % less), and the root's One Euro filter at MediaPipe's
+/// world-landmark cut-off with a tenth of its beta (0.1 Hz, beta 4, 1 Hz, in metres): the
+/// root's jitter 31 % lower at a lag of 39 mm at walking speed, where MediaPipe's beta 40 lowers
+/// it by 7 %; the joints around the root with MediaPipe's world-landmark preset.
+struct TrackingSettings {
+  int detect_interval = 10;  ///< --detect-interval
+  bool smooth = true;        ///< --smooth
+  fishproj::PoseFilterOptions filter = [] {
+    fishproj::PoseFilterOptions o;
+    o.root = fishproj::OneEuroParams{0.1, 4.0, 1.0};
+    return o;
+  }();
+};
+
+/// The hips and shoulders of a network's joints (names with "hip" and "shoulder"), for the
+/// next crop's region; the scale with the crop's own margin (BlazePose's 0.25) makes the crop's
+/// half side 1.5 times the landmarks' widest angle from the hips (MediaPipe's tracking scale).
+/// \throws std::invalid_argument where the names have no hips or no shoulders.
+fishproj::LandmarkRoiOptions landmark_roi_options(const std::vector<std::string>& names,
+                                                  double crop_margin) {
+  fishproj::LandmarkRoiOptions o;
+  for (std::size_t j = 0; j < names.size(); ++j) {
+    std::string name = names[j];
+    std::transform(name.begin(), name.end(), name.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    if (name.find("hip") != std::string::npos) o.hips.push_back(int(j));
+    if (name.find("shoulder") != std::string::npos) o.shoulders.push_back(int(j));
+  }
+  if (o.hips.empty() || o.shoulders.empty()) {
+    throw std::invalid_argument(
+        "--tracking on makes each next crop from the hips and shoulders, and the network's joint "
+        "names have no 'hip' or no 'shoulder'; give --tracking off");
+  }
+  o.scale = 1.5 / (1 + crop_margin);
+  return o;
+}
+
+/// The box of a person's 2D landmarks in input pixels, inside the image; std::nullopt where no
+/// landmark maps into the image.
+std::optional<fishproj::Box> landmark_box(const fishproj::PersonEstimate& p, int width,
+                                          int height) {
+  Eigen::Vector2d lo(std::numeric_limits<double>::infinity(),
+                     std::numeric_limits<double>::infinity());
+  Eigen::Vector2d hi = -lo;
+  for (Eigen::Index j = 0; j < p.uv_input.cols(); ++j) {
+    if (!p.uv_valid[j] || !p.uv_input.col(j).allFinite()) continue;
+    lo = lo.cwiseMin(p.uv_input.col(j));
+    hi = hi.cwiseMax(p.uv_input.col(j));
+  }
+  lo = lo.cwiseMax(Eigen::Vector2d(-0.5, -0.5));
+  hi = hi.cwiseMin(Eigen::Vector2d(width - 0.5, height - 0.5));
+  if (!(hi.x() > lo.x() && hi.y() > lo.y())) return std::nullopt;
+  return fishproj::Box{lo.x(), lo.y(), hi.x() - lo.x(), hi.y() - lo.y()};
+}
+
+/// \brief Following people over a stream's frames (--tracking on), as MediaPipe does: each
+/// followed track's next crop from its landmarks (roi_from_landmarks(), in ray space), the
+/// detector when DetectSchedule says (no track, a track lost, every --detect-interval frames),
+/// the track ids from Tracker, and with --smooth each track's pose through its PoseFilter.
+///
+/// One frame at a time, in frame order. Within a frame, the tracks' crops and the detector run
+/// side by side on the stream's threads (each on its thread's Worker), then the detected
+/// people's crops; the results go into slots of fixed order and Tracker does not depend on the
+/// order of its people, so the output is the same for any number of threads.
+class Following {
+ public:
+  Following(const TrackingSettings& settings, const fishproj::LandmarkRoiOptions& roi)
+      : settings_(settings),
+        roi_(roi),
+        schedule_(fishproj::DetectScheduleOptions{settings.detect_interval, 0.5}) {}
+
+  FrameOutput frame(const cv::Mat& rgb, const fishproj::AnyCamera<double>& camera, double time_s,
+                    Workers& workers) {
+    using Clock = std::chrono::steady_clock;
+    const auto start = Clock::now();
+    const fishproj::DetectReason reason = schedule_.next();
+    const bool detect = reason != fishproj::DetectReason::kNone;
+    std::vector<int> ids;
+    for (const auto& [id, region] : next_) ids.push_back(id);
+    // The tracks' crops and the detector side by side.
+    std::vector<fishproj::PeopleEstimate> tracked(ids.size());
+    std::vector<ex::Detection> detections;
+    tbb::parallel_for(std::size_t(0), ids.size() + (detect ? 1 : 0), [&](std::size_t k) {
+      Worker& w = *workers.local();
+      if (k < ids.size()) {
+        tracked[k] = w.estimate(rgb, camera, {next_.at(ids[k])});
+      } else {
+        detections = w.detect(rgb, camera, false);
+      }
+    });
+    const auto side_by_side = Clock::now();
+    // The detected people's crops.
+    std::vector<fishproj::PeopleEstimate> found(detections.size());
+    tbb::parallel_for(std::size_t(0), detections.size(), [&](std::size_t k) {
+      found[k] = workers.local()->estimate(rgb, camera, {{detections[k].box, detections[k].roi}});
+    });
+
+    // Every person of the frame for the tracker: the tracks' first, then the detector's.
+    struct Candidate {
+      const fishproj::PersonEstimate* person;
+      double score;
+      int from_track;
+    };
+    std::vector<Candidate> candidates;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      for (const auto& p : tracked[k].people) candidates.push_back({&p, nan, ids[k]});
+    }
+    FrameOutput out;
+    Worker& first = *workers.local();
+    for (std::size_t k = 0; k < detections.size(); ++k) {
+      for (const fishproj::SkippedPerson& s : found[k].skipped) {
+        first.check_given_box(s);
+        fishproj::SkippedPerson skipped = s;
+        skipped.index = k;
+        out.skipped.push_back(skipped);
+        out.skipped_scores.push_back(detections[k].score);
+      }
+      for (const auto& p : found[k].people) candidates.push_back({&p, detections[k].score, -1});
+    }
+    const auto detected_crops = Clock::now();
+    std::vector<fishproj::TrackInput> inputs;
+    for (const Candidate& c : candidates) {
+      fishproj::TrackInput in;
+      in.root_ray = c.person->root_mm();
+      in.distance = in.root_ray.norm();
+      in.box = c.person->box;
+      in.from_track = c.from_track;
+      inputs.push_back(in);
+    }
+    const std::vector<fishproj::TrackAssignment> assigned = tracker_.update(inputs, time_s);
+
+    // The frame's people in track order, each track's next crop, and the smoothed poses.
+    std::vector<std::size_t> kept;
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      if (assigned[i].track_id >= 0 && !assigned[i].duplicate) kept.push_back(i);
+    }
+    std::sort(kept.begin(), kept.end(), [&](std::size_t a, std::size_t b) {
+      return assigned[a].track_id < assigned[b].track_id;
+    });
+    next_.clear();
+    int without_crop = 0;
+    for (const std::size_t i : kept) {
+      const int id = assigned[i].track_id;
+      fishproj::PersonEstimate p = *candidates[i].person;
+      fishproj::LandmarkRoiOptions o = roi_;
+      if (const auto it = up_.find(id); it != up_.end()) o.fallback_up = it->second;
+      const auto roi = fishproj::roi_from_landmarks(p.pose.joints, o);
+      const auto box = landmark_box(p, rgb.cols, rgb.rows);
+      if (roi && box) {
+        next_[id] =
+            fishproj::PersonRegion{*box, fishproj::RayRoi{roi->center, roi->up, roi->radius}};
+        up_[id] = roi->up;
+      } else {
+        ++without_crop;
+      }
+      if (settings_.smooth) {
+        auto it = filters_.find(id);
+        if (it == filters_.end())
+          it = filters_.emplace(id, fishproj::PoseFilter(settings_.filter)).first;
+        it->second.apply(p.pose.translation_cam, p.pose.joints, time_s);
+      }
+      out.people.push_back(std::move(p));
+      out.scores.push_back(candidates[i].score);
+      out.track_ids.push_back(id);
+      out.from_track.push_back(candidates[i].from_track >= 0 ? 1 : 0);
+    }
+    // Forget the state of the tracks the tracker dropped.
+    int lost = without_crop;
+    const auto live = [&](int id) { return tracker_.find(id) != nullptr; };
+    for (const fishproj::Track& t : tracker_.tracks()) lost += t.missed > 0 ? 1 : 0;
+    for (auto it = up_.begin(); it != up_.end();)
+      it = live(it->first) ? std::next(it) : up_.erase(it);
+    for (auto it = filters_.begin(); it != filters_.end();) {
+      it = live(it->first) ? std::next(it) : filters_.erase(it);
+    }
+    schedule_.record({detect, int(next_.size()), lost});
+    ++frames_;
+    if (detect) ++detector_frames_;
+    const auto ms = [](Clock::duration d) {
+      return std::chrono::duration<double, std::milli>(d).count();
+    };
+    (detect ? ms_detect_ : ms_track_) += ms(side_by_side - start);
+    ms_found_ += ms(detected_crops - side_by_side);
+    ms_tracker_ += ms(Clock::now() - detected_crops);
+    out.tracking = {{"detector", fishproj::to_string(reason)},
+                    {"tracks", tracker_.tracks().size()},
+                    {"lost", lost}};
+    return out;
+  }
+
+  std::size_t frames() const { return frames_; }
+  std::size_t detector_frames() const { return detector_frames_; }
+  /// Wall time over all frames, ms: the detector beside the tracks' crops on the frames it ran
+  /// on, the tracks' crops alone on the others, the detected people's crops, the rest (the
+  /// tracker, the next regions, the filters).
+  std::array<double, 4> times_ms() const { return {ms_detect_, ms_track_, ms_found_, ms_tracker_}; }
+
+ private:
+  TrackingSettings settings_;
+  fishproj::LandmarkRoiOptions roi_;
+  fishproj::Tracker tracker_;
+  fishproj::DetectSchedule schedule_;
+  std::map<int, fishproj::PersonRegion> next_;  ///< each followed track's next crop
+  std::map<int, Eigen::Vector3d> up_;           ///< each track's last crop up (for fallback_up)
+  std::map<int, fishproj::PoseFilter> filters_;
+  std::size_t frames_ = 0, detector_frames_ = 0;
+  double ms_detect_ = 0, ms_track_ = 0, ms_found_ = 0, ms_tracker_ = 0;
 };
 
 /// poses.json's document of one frame, with the detector and each person's score.
@@ -236,7 +492,13 @@ nlohmann::json frame_json(const std::string& source, const fishproj::io::CameraC
   for (std::size_t i = 0; i < f.people.size(); ++i) {
     doc["people"][i]["score"] = score(f.scores[i]);
     doc["people"][i]["crop"] = f.people[i].roi ? "aligned" : "box";
+    if (i < f.track_ids.size()) {
+      doc["people"][i]["track_id"] = f.track_ids[i];
+      doc["people"][i]["source"] = f.from_track[i] ? "track" : "detector";
+      if (f.from_track[i]) doc["people"][i]["crop"] = "landmarks";
+    }
   }
+  if (!f.tracking.is_null()) doc["tracking"] = f.tracking;
   if (settings.detect.view.up) {
     const Eigen::Vector3d& up = *settings.detect.view.up;
     doc["up"] = {up.x(), up.y(), up.z()};
@@ -397,6 +659,22 @@ int main(int argc, char** argv) {
   auto* overlay_video_opt =
       app.add_option("--overlay-video", overlay_video_path,
                      "streams: overlay video to write (.mp4: mp4v, .avi: MJPG)");
+  std::string tracking_name = "on", smooth_name = "on";
+  TrackingSettings tracking_settings;
+  auto* tracking_opt = app.add_option(
+      "--tracking", tracking_name,
+      "streams: follow people from frame to frame (each next crop from the landmarks, the "
+      "detector when a track is lost and every --detect-interval frames, track ids), on or off");
+  auto* interval_opt =
+      app.add_option("--detect-interval", tracking_settings.detect_interval,
+                     "--tracking on: the detector runs at least every N frames (1: every frame)")
+          ->capture_default_str();
+  auto* smooth_opt =
+      app.add_option("--smooth", smooth_name,
+                     "--tracking on: One Euro filter on each track's root_mm "
+                     "(0.1 Hz, beta 4, 1 Hz in m) and its joints' xyz_mm around it "
+                     "(MediaPipe's world landmarks' 0.1 Hz, beta 40, 1 Hz), on or off")
+          ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -424,6 +702,27 @@ int main(int argc, char** argv) {
     if (!streaming && overlay_video_opt->count() > 0) {
       throw std::invalid_argument("--overlay-video is for --video and --images");
     }
+    if (tracking_name != "on" && tracking_name != "off") {
+      throw std::invalid_argument("--tracking must be on or off, not '" + tracking_name + "'");
+    }
+    if (smooth_name != "on" && smooth_name != "off") {
+      throw std::invalid_argument("--smooth must be on or off, not '" + smooth_name + "'");
+    }
+    if (!streaming && tracking_opt->count() + interval_opt->count() + smooth_opt->count() > 0) {
+      throw std::invalid_argument(
+          "--tracking, --detect-interval and --smooth are for --video and --images (one image "
+          "has no frames to follow people through)");
+    }
+    const bool tracking = streaming && tracking_name == "on";
+    if (!tracking &&
+        (interval_opt->count() > 0 || (smooth_opt->count() > 0 && smooth_name == "on"))) {
+      throw std::invalid_argument("--detect-interval and --smooth on need --tracking on");
+    }
+    if (tracking_settings.detect_interval < 1) {
+      throw std::invalid_argument("--detect-interval must be at least 1, not " +
+                                  std::to_string(tracking_settings.detect_interval));
+    }
+    tracking_settings.smooth = tracking && smooth_name == "on";
     s.runtime = ex::parse_runtime(runtime_name);
     s.network_threads = network_threads;
     // Streams run frames in parallel, where OpenCV's own threads would compete with them; one
@@ -523,12 +822,18 @@ int main(int argc, char** argv) {
     auto first = std::make_unique<Worker>(s);
     tbb::enumerable_thread_specific<std::unique_ptr<Worker>> workers(
         [&s] { return std::make_unique<Worker>(s); });
+    std::unique_ptr<Following> following;
+    if (tracking) {
+      following = std::make_unique<Following>(
+          tracking_settings, landmark_roi_options(first->joint_names(), first->crop_margin()));
+    }
     workers.local() = std::move(first);
     const bool want_overlay = !overlay_video_path.empty();
     const auto process = [&](const ex::stream::Frame& frame) {
       const cv::Mat rgb = to_rgb(frame.bgr, calib);
       Worker& worker = *workers.local();
-      const FrameOutput f = worker.run(rgb, camera, false);
+      const FrameOutput f = following ? following->frame(rgb, camera, frame.time_s, workers)
+                                      : worker.run(rgb, camera, false);
       ex::stream::FrameResult r;
       r.json = frame_json(frame.source, calib, worker, s, f);
       if (want_overlay) r.overlay_bgr = video_overlay(rgb, camera, f.people);
@@ -566,12 +871,23 @@ int main(int argc, char** argv) {
         }
       }
     };
-    const auto summary = ex::stream::run_stream(*source, process, write, threads, &progress);
+    const auto summary =
+        ex::stream::run_stream(*source, process, write, threads, &progress, following != nullptr);
     progress.finish();
     std::printf("%zu frames (%zu with errors) in %.2f s, %.2f frames/s -> %s%s%s\n", summary.frames,
                 summary.errors, summary.seconds,
                 summary.seconds > 0 ? double(summary.frames) / summary.seconds : 0.0,
                 out_path.c_str(), want_overlay ? ", " : "", overlay_video_path.c_str());
+    if (following && following->frames() > 0) {
+      const std::size_t nd = following->detector_frames(), n = following->frames();
+      const auto t = following->times_ms();
+      const auto per = [](double ms, std::size_t k) { return k > 0 ? ms / double(k) : 0.0; };
+      std::printf(
+          "tracking: the detector ran on %zu of %zu frames; wall time a frame: detector beside "
+          "the tracks' crops %.1f ms (on its frames), tracks' crops alone %.1f ms (on the "
+          "others), detected people's crops %.1f ms, tracker and next crops %.2f ms\n",
+          nd, n, per(t[0], nd), per(t[1], n - nd), per(t[2], n), per(t[3], n));
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fishproj_pose: %s\n", e.what());
     return 1;

@@ -5,7 +5,8 @@
 /// progress display.
 ///
 /// run_stream() is a tbb::parallel_pipeline of three stages: a serial in-order reader (one
-/// thread decodes the video or reads the files, in order), the per-frame work in parallel, and
+/// thread decodes the video or reads the files, in order), the per-frame work in parallel (or
+/// one frame at a time in frame order, for work that needs the frame before), and
 /// a serial in-order writer that sees the results in frame order whatever order they finished
 /// in. At most 2 x threads frames are in flight. A frame that cannot be read or decoded, or
 /// whose work throws, becomes a result with an error and the stream goes on (a video's reader
@@ -376,7 +377,8 @@ class Progress {
 };
 
 /// The per-frame work: a readable frame in, its result out (index, time and source are filled
-/// in by run_stream()). It runs on several threads at once.
+/// in by run_stream()). It runs on several threads at once, unless run_stream() is told to keep
+/// the frames in order.
 using ProcessFrame = std::function<FrameResult(const Frame&)>;
 /// The writer: each result in frame order, on one thread at a time.
 using WriteResult = std::function<void(const FrameResult&)>;
@@ -391,10 +393,13 @@ struct StreamSummary {
 /// hands the results to `write` in frame order. A frame that cannot be read, or whose
 /// `process` throws a std::exception, is handed on with its error (and reported through
 /// `progress` where given, else on stderr). Exceptions of the source and of `write` end the
-/// stream and propagate.
+/// stream and propagate. With `in_order`, `process` sees one frame at a time, in frame order
+/// (a tracker's frames depend on the ones before): the reader still reads ahead and the writer
+/// writes behind it, and `process` may run its own work on the stream's threads (its
+/// tbb::parallel_for runs in the stream's arena).
 inline StreamSummary run_stream(FrameSource& source, const ProcessFrame& process,
                                 const WriteResult& write, int threads = 0,
-                                Progress* progress = nullptr) {
+                                Progress* progress = nullptr, bool in_order = false) {
   const int n = threads > 0 ? threads : tbb::info::default_concurrency();
   StreamSummary summary;
   const auto start = std::chrono::steady_clock::now();
@@ -408,26 +413,26 @@ inline StreamSummary run_stream(FrameSource& source, const ProcessFrame& process
                                         if (!source.next(f)) fc.stop();
                                         return f;
                                       }) &
-            tbb::make_filter<Frame, FrameResult>(tbb::filter_mode::parallel,
-                                                 [&](const Frame& f) {
-                                                   FrameResult r;
-                                                   if (f.error.empty()) {
-                                                     try {
-                                                       r = process(f);
-                                                     } catch (const std::exception& e) {
-                                                       r = FrameResult();
-                                                       r.error = e.what();
-                                                       if (r.error.empty())
-                                                         r.error = "unknown error";
-                                                     }
-                                                   } else {
-                                                     r.error = f.error;
-                                                   }
-                                                   r.index = f.index;
-                                                   r.time_s = f.time_s;
-                                                   r.source = f.source;
-                                                   return r;
-                                                 }) &
+            tbb::make_filter<Frame, FrameResult>(
+                in_order ? tbb::filter_mode::serial_in_order : tbb::filter_mode::parallel,
+                [&](const Frame& f) {
+                  FrameResult r;
+                  if (f.error.empty()) {
+                    try {
+                      r = process(f);
+                    } catch (const std::exception& e) {
+                      r = FrameResult();
+                      r.error = e.what();
+                      if (r.error.empty()) r.error = "unknown error";
+                    }
+                  } else {
+                    r.error = f.error;
+                  }
+                  r.index = f.index;
+                  r.time_s = f.time_s;
+                  r.source = f.source;
+                  return r;
+                }) &
             tbb::make_filter<FrameResult, void>(
                 tbb::filter_mode::serial_in_order, [&](const FrameResult& r) {
                   if (!r.error.empty()) {
