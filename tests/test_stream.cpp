@@ -2,6 +2,7 @@
 // function instead of the network: order, threads, broken frames, the sources' errors and the
 // progress display; and the detector factory (examples/common/detector_factory.hpp).
 #include <gtest/gtest.h>
+#include <tbb/parallel_for.h>
 
 #include <atomic>
 #include <chrono>
@@ -109,6 +110,48 @@ TEST(Stream, TwentyFramesInOrderTheSameWithOneAndTwoThreads) {
   EXPECT_EQ(one, two);
   EXPECT_EQ(most1, 1);
   EXPECT_EQ(most2, 2);
+}
+
+/// With in_order (a tracker's frames), the per-frame work sees one frame at a time, in frame
+/// order, also with 2 threads, and the same lines come out; a tbb::parallel_for inside it runs
+/// on both of the stream's threads (a frame's people in parallel).
+TEST(Stream, InOrderWorkSeesOneFrameAtATimeInOrder) {
+  for (const int threads : {1, 2}) {
+    CountingSource source(12);
+    std::atomic<int> running{0}, most{0}, inner{0}, most_inner{0};
+    std::vector<std::size_t> seen;
+    std::vector<std::string> lines;
+    const auto count = [](std::atomic<int>& now, std::atomic<int>& max) {
+      const int n = ++now;
+      for (int m = max; n > m && !max.compare_exchange_weak(m, n);) {
+      }
+    };
+    const auto process = [&](const stream::Frame& f) {
+      count(running, most);
+      seen.push_back(f.index);
+      std::this_thread::sleep_for(std::chrono::milliseconds(2 * (12 - int(f.index))));
+      tbb::parallel_for(0, 2, [&](int) {
+        count(inner, most_inner);
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        --inner;
+      });
+      stream::FrameResult r;
+      r.json["value"] = int(f.bgr.at<cv::Vec3b>(0, 0)[0]);
+      --running;
+      return r;
+    };
+    stream::run_stream(
+        source, process,
+        [&](const stream::FrameResult& r) { lines.push_back(stream::frame_line(r).dump()); },
+        threads, nullptr, true);
+    ASSERT_EQ(lines.size(), 12u) << threads << " threads";
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      EXPECT_EQ(seen[i], i);
+      EXPECT_EQ(nlohmann::json::parse(lines[i])["value"], int(i));
+    }
+    EXPECT_EQ(most, 1) << threads << " threads";
+    EXPECT_EQ(most_inner, threads);
+  }
 }
 
 /// A folder's files in name order; one that is not an image is a frame with an error (reported,
