@@ -183,6 +183,15 @@ if(FISHPROJ_BUILD_TESTS)
                    --camera ${_camera} --detect hog --tilt 20)
   set_tests_properties(example.pose.stream_detect_interval PROPERTIES
                        DEPENDS example.make_sample.video PASS_REGULAR_EXPRESSION "tracks ok.*interval ok")
+  # The sample stream with its frame 3 made undecodable (tests/python/corrupt_avi.py): that
+  # frame is an error line, and the tracks go on through it: frames 4 and 5 come from the
+  # tracks' crops, with ids 0 and 1, the detector on frame 0 alone.
+  add_test(NAME example.pose.stream_corrupt_frame
+           COMMAND sh -c "set -e; /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/python/corrupt_avi.py ${_stream}/vtest_ds.avi ${_stream}/corrupt.avi 3; \"$0\" \"$@\"; ${_check_tracks} ${_stream}/corrupt.jsonl --frames 6 --ids 0,1 --detector-frames 0 --error-frames 3; echo corrupt ok"
+                   $<TARGET_FILE:fishproj_pose> --video ${_stream}/corrupt.avi --camera ${_camera}
+                   --detect hog --tilt 20 --threads 2 --out ${_stream}/corrupt.jsonl)
+  set_tests_properties(example.pose.stream_corrupt_frame PROPERTIES
+                       DEPENDS example.make_sample.video PASS_REGULAR_EXPRESSION "tracks ok.*corrupt ok")
   add_test(NAME example.pose.stream_broken_frame
            COMMAND sh -c "set -e; rm -rf ${_stream}/folder; mkdir -p ${_stream}/folder; cp ${_out}/sample/basketball_ds.png ${_stream}/folder/a.png; echo broken > ${_stream}/folder/b.png; cp ${_out}/sample/basketball_ds.png ${_stream}/folder/c.png; \"$0\" \"$@\" 2> ${_stream}/folder.log; cat ${_stream}/folder.log; grep -q 'frame 1 (.*b.png): cannot read image' ${_stream}/folder.log; test $(wc -l < ${_stream}/folder.jsonl) -eq 3; test $(grep -c '\"error\"' ${_stream}/folder.jsonl) -eq 1; sed -n 3p ${_stream}/folder.jsonl | grep -q '\"people\":\\[{'; echo folder ok"
                    $<TARGET_FILE:fishproj_pose> --images ${_stream}/folder --camera ${_camera}

@@ -1,9 +1,9 @@
 """Checks fishproj_pose's tracks in a JSON-lines output (ctest example.pose.stream_tracking).
 
 Usage: check_tracks.py POSES.jsonl --frames N --ids 0,1 [--detector-frames 0]
-                       [--max-step-deg DEG]
+                       [--error-frames K,...] [--max-step-deg DEG]
 
-Every frame must have a result; every person a "track_id", the ids of each frame those of
+Every frame must have a result (but those of --error-frames an error); every person a "track_id", the ids of each frame those of
 --ids; the detector must have run on the frames of --detector-frames only (the others carried by
 the tracks' crops, their people with "source": "track"); and each track's root ray (seen from
 the camera centre) must turn by less than --max-step-deg between consecutive frames (two people
@@ -23,10 +23,12 @@ def main():
     parser.add_argument("--frames", type=int, required=True)
     parser.add_argument("--ids", required=True)
     parser.add_argument("--detector-frames", default="0")
+    parser.add_argument("--error-frames", default="")
     parser.add_argument("--max-step-deg", type=float, default=5.0)
     args = parser.parse_args()
     ids = sorted(int(i) for i in args.ids.split(","))
     detector_frames = {int(i) for i in args.detector_frames.split(",") if i}
+    error_frames = {int(i) for i in args.error_frames.split(",") if i}
     with open(args.poses) as f:
         lines = [json.loads(line) for line in f]
     errors = []
@@ -35,8 +37,9 @@ def main():
     last = {}
     for line in lines:
         frame = line["frame"]
+        if ("error" in line) != (frame in error_frames):
+            errors.append(f"frame {frame}: " + line.get("error", "no error"))
         if "error" in line:
-            errors.append(f"frame {frame}: {line['error']}")
             continue
         people = line["people"]
         if any("track_id" not in p for p in people):
