@@ -192,10 +192,12 @@ if(FISHPROJ_BUILD_TESTS)
                    --detect hog --tilt 20 --threads 2 --out ${_stream}/corrupt.jsonl)
   set_tests_properties(example.pose.stream_corrupt_frame PROPERTIES
                        DEPENDS example.make_sample.video PASS_REGULAR_EXPRESSION "tracks ok.*corrupt ok")
+  # (--tilt 0: HOG through the level panorama, 1 view; without an up HOG searches pinhole views
+  # at every roll, about 100 s of CPU a full-size frame.)
   add_test(NAME example.pose.stream_broken_frame
            COMMAND sh -c "set -e; rm -rf ${_stream}/folder; mkdir -p ${_stream}/folder; cp ${_out}/sample/basketball_ds.png ${_stream}/folder/a.png; echo broken > ${_stream}/folder/b.png; cp ${_out}/sample/basketball_ds.png ${_stream}/folder/c.png; \"$0\" \"$@\" 2> ${_stream}/folder.log; cat ${_stream}/folder.log; grep -q 'frame 1 (.*b.png): cannot read image' ${_stream}/folder.log; test $(wc -l < ${_stream}/folder.jsonl) -eq 3; test $(grep -c '\"error\"' ${_stream}/folder.jsonl) -eq 1; sed -n 3p ${_stream}/folder.jsonl | grep -q '\"people\":\\[{'; echo folder ok"
                    $<TARGET_FILE:fishproj_pose> --images ${_stream}/folder --camera ${_camera}
-                   --detect hog --out ${_stream}/folder.jsonl)
+                   --detect hog --tilt 0 --out ${_stream}/folder.jsonl)
   set_tests_properties(example.pose.stream_broken_frame PROPERTIES DEPENDS example.make_sample
                        PASS_REGULAR_EXPRESSION "folder ok")
   # (No single quotes in `regex`: it goes into a single-quoted shell word.)

@@ -661,10 +661,13 @@ int main(int argc, char** argv) {
                      "streams: overlay video to write (.mp4: mp4v, .avi: MJPG)");
   std::string tracking_name = "on", smooth_name = "on";
   TrackingSettings tracking_settings;
-  auto* tracking_opt = app.add_option(
-      "--tracking", tracking_name,
-      "streams: follow people from frame to frame (each next crop from the landmarks, the "
-      "detector when a track is lost and every --detect-interval frames, track ids), on or off");
+  auto* tracking_opt =
+      app.add_option(
+             "--tracking", tracking_name,
+             "streams: follow people from frame to frame (each next crop from the landmarks, the "
+             "detector when a track is lost and every --detect-interval frames, track ids), on or "
+             "off")
+          ->capture_default_str();
   auto* interval_opt =
       app.add_option("--detect-interval", tracking_settings.detect_interval,
                      "--tracking on: the detector runs at least every N frames (1: every frame)")
