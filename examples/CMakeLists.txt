@@ -283,13 +283,14 @@ if(FISHPROJ_BUILD_TESTS)
                        DEPENDS example.make_sample.video PASS_REGULAR_EXPRESSION "stream ok")
   # --detect onnx:FILE on the tiny detectors of tests/ (tests/python/make_tiny_detector.py):
   # YOLOv8's layout decoded from its output's shape (its row 0, score 0.9, over the image's
-  # centre: one person), a square output refused, a bad --detect-size and --detect-objectness.
+  # centre: one person, kept whatever BlazePose's presence on it), a square output refused, a
+  # bad --detect-size and --detect-objectness.
   if(TARGET test_detect_blazepose_model)
     set(_tiny ${PROJECT_BINARY_DIR}/tests/tiny_detector)
     add_test(NAME example.pose.detect_onnx_v8
              COMMAND fishproj_pose --image ${_out}/sample/basketball_ds.png --camera ${_camera}
                      --detect onnx:${_tiny}_v8.onnx --detect-size 64 --views raw
-                     --out ${_out}/poses_onnx_v8.json)
+                     --min-presence 0 --out ${_out}/poses_onnx_v8.json)
     set_tests_properties(example.pose.detect_onnx_v8 PROPERTIES DEPENDS example.make_sample
                          PASS_REGULAR_EXPRESSION "person 0: [A-Z]+ crop.*score 0\\.90\n1 people ->")
     fishproj_pose_stream_fails(detect_onnx_square "output .1, 7, 7. is square"

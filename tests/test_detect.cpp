@@ -100,8 +100,13 @@ class FixedDetector : public fishproj::examples::Detector {
 };
 
 /// A detector of bright blobs: each 8-connected region of pixels whose red is above 127 is a
-/// detection, its box the region's bounding rectangle (pixel-centre convention), its score the
-/// region's area, its keypoint the region's centroid.
+/// detection, its box the region's bounding rectangle (pixel-centre convention), its keypoint
+/// the region's centroid, its score the higher the nearer the centroid lies to the middle of
+/// the image it is given (as a real detector does better away from its input's borders), so
+/// that of one disc seen in several overlapping views the merge keeps the view that looks at
+/// it most directly. (An area score kept the view that stretches it most, near a pinhole
+/// view's border, where the bounding rectangle of the view box's outline, carried back, is
+/// 6-8 px larger than the disc's own.)
 class BlobDetector : public fishproj::examples::Detector {
  public:
   std::vector<Detection> detect(const cv::Mat& rgb) const override {
@@ -114,10 +119,10 @@ class BlobDetector : public fishproj::examples::Detector {
       const Box b{stats.at<int>(i, cv::CC_STAT_LEFT) - 0.5, stats.at<int>(i, cv::CC_STAT_TOP) - 0.5,
                   double(stats.at<int>(i, cv::CC_STAT_WIDTH)),
                   double(stats.at<int>(i, cv::CC_STAT_HEIGHT))};
-      out.push_back(
-          Detection{b,
-                    double(stats.at<int>(i, cv::CC_STAT_AREA)),
-                    {Eigen::Vector2d(centroids.at<double>(i, 0), centroids.at<double>(i, 1))}});
+      const Eigen::Vector2d c(centroids.at<double>(i, 0), centroids.at<double>(i, 1));
+      const Eigen::Vector2d middle((rgb.cols - 1) / 2.0, (rgb.rows - 1) / 2.0);
+      const double diagonal = std::hypot(double(rgb.cols), double(rgb.rows));
+      out.push_back(Detection{b, 1 / (1 + (c - middle).norm() / diagonal), {c}});
     }
     return out;
   }
@@ -155,6 +160,7 @@ TEST(Detect, BoxesAndKeypointsComeBackWhereTheObjectsAre) {
     DetectOptions o;
     o.views = v;
     o.view.pixels_per_radian = 300;
+    o.view.up = Eigen::Vector3d(0, -1, 0);  // the level frame: no view turns the discs
     const auto d = fishproj::examples::detect_fisheye(BlobDetector(), img, cam, o);
     const std::string name(fishproj::examples::to_string(v));
     for (const Detection& x : d) {

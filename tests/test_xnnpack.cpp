@@ -569,15 +569,23 @@ TEST(XnnpackDetector, AgreesWithOpenCvDnnOnTheSampleAndOnNoise) {
   const std::vector<std::string> outputs{"regressors", "scores"};
   XnnpackModel x(path, outputs);
   cv::dnn::Net net = fishproj::examples::detail::load_onnx(path, "");
-  // The detector's inputs: the whole sample image, its first pinhole view (where both people
-  // are), uniform noise; letterboxed as BlazePoseDetector does.
+  // The detector's inputs: the whole sample image, the level pinhole view that looks nearest
+  // the full-view person, uniform noise; letterboxed as BlazePoseDetector does.
   fishproj::ViewOptions vo;
   vo.set = fishproj::ViewSet::kPinhole;
+  vo.up = Eigen::Vector3d(0, -1, 0);
   const auto views = fishproj::make_views(sample::fisheye_camera(), sample::fisheye_size(), vo);
   ASSERT_FALSE(views.empty());
+  const Eigen::Vector3d person =
+      sample::sample_rotation() * sample::photo_ray(sample::full_view_box().center());
+  std::size_t nearest = 0;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    const Eigen::Vector3d a = views[i].R_crop_cam * person, b = views[nearest].R_crop_cam * person;
+    if (a.z() / a.norm() > b.z() / b.norm()) nearest = i;
+  }
   const auto fish = fishproj::interop::view<const std::uint8_t>(s.fisheye);
   const auto view_img =
-      fishproj::warp_crop(fish, views[0], sample::fisheye_camera(), fishproj::WarpOptions{});
+      fishproj::warp_crop(fish, views[nearest], sample::fisheye_camera(), fishproj::WarpOptions{});
   const std::vector<std::pair<std::string, cv::Mat>> images{
       {"detector, the sample image", s.fisheye},
       {"detector, a pinhole view", fishproj::interop::to_mat(view_img.view()).clone()},
