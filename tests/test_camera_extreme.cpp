@@ -197,6 +197,140 @@ TEST(CameraExtremeCases, FoundByFuzzingTheOtherModels) {
   }
   om[4] = 1.6e31f;
   EXPECT_FALSE(Omnidirectional<float>(om).params_valid());
+
+  // Omni, float: a tangential coefficient p1 = 1.7e38 made 6 p1 infinite and a valid point's
+  // Jacobian NaN; radial-tangential coefficients beyond +-1000 are now invalid (omni and
+  // radtan). At the bound the point projects with finite outputs.
+  om << 300, 300, 320, 240, 0, 0, 0, 1.70138587e38f, 1.43089976e33f;
+  EXPECT_FALSE(Omnidirectional<float>(om).params_valid());
+  om.tail<4>() << -1000, 1000, 1000, -1000;
+  ASSERT_TRUE(Omnidirectional<float>(om).params_valid());
+  om[7] = 1000.001f;
+  EXPECT_FALSE(Omnidirectional<float>(om).params_valid());
+  om[7] = 1000;
+  Eigen::Matrix<float, 2, 9> d_om;
+  const Eigen::Vector3f tiny(1.75864975e-38f, 5.93486894e-39f, 12.0390625f);
+  if (Omnidirectional<float>(om).project(tiny, uv_f, &d_f, &d_om)) {
+    EXPECT_TRUE(uv_f.allFinite() && d_f.allFinite() && d_om.allFinite());
+  }
+  for (int i = 4; i < 9; ++i) {
+    PinholeRadTan<float>::Params r = rt;
+    r[i] = 1000;
+    EXPECT_TRUE(PinholeRadTan<float>(r).params_valid()) << i;
+    r[i] = -1000.001f;
+    EXPECT_FALSE(PinholeRadTan<float>(r).params_valid()) << i;
+  }
+}
+
+/// d ray / d m of EUCM by the textbook formula, (I - r r^T) / |v| (I; g m^T) with
+/// v = (mx, my, mz(beta r^2)), in long double (11 more bits than double: up to 1e3 normalised
+/// units out it is within 2 double ulps of its column's largest entry).
+Eigen::Matrix<long double, 3, 2> eucm_d_ray_d_m(long double alpha, long double beta, long double mx,
+                                                long double my) {
+  const long double r2 = mx * mx + my * my, b = beta * r2;
+  const long double s = std::sqrt(1 - (2 * alpha - 1) * b), den = alpha * s + 1 - alpha;
+  const long double mz = (1 - alpha * alpha * b) / den;
+  const long double dmz_db = (-alpha * alpha + mz * alpha * (2 * alpha - 1) / (2 * s)) / den;
+  const long double g = 2 * beta * dmz_db, norm = std::sqrt(r2 + mz * mz);
+  const Eigen::Matrix<long double, 3, 1> r(mx / norm, my / norm, mz / norm);
+  Eigen::Matrix<long double, 3, 2> d_v;
+  d_v << 1, 0, 0, 1, g * mx, g * my;
+  return (Eigen::Matrix<long double, 3, 3>::Identity() - r * r.transpose()) * d_v / norm;
+}
+
+/// The largest error of each column of a 3x2 Jacobian relative to that column's largest entry
+/// of `ref` (with fx != fy a column is scaled on its own).
+template <class M>
+double column_error(const M& j, const Eigen::Matrix<long double, 3, 2>& ref) {
+  double worst = 0;
+  for (int c = 0; c < 2; ++c) {
+    const long double scale = ref.col(c).cwiseAbs().maxCoeff();
+    worst = std::max(
+        worst,
+        double((j.col(c).template cast<long double>() - ref.col(c)).cwiseAbs().maxCoeff() / scale));
+  }
+  return worst;
+}
+
+// EUCM with alpha < 0.5 away from the centre, where the ray nears its limit direction behind the
+// camera: the radial column (I - r r^T) (1, 0, g mx) / |v| cancelled in all but a few digits
+// (1e2 to 1e3 normalised units out: 15 to 15000 ulps of the column), and the scalar and the AVX
+// batch Jacobians, rounding differently, differed by 1600 ulps of the largest entry
+// (fuzz_models_native: fx = 0.0046, a pixel 7e4 normalised units out). With h = mz - g r2 in
+// closed form both keep their digits.
+TEST(ExtendedUnifiedFarOut, UnprojectJacobianKeepsItsDigits) {
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (const double alpha : {0.1, 0.3, 0.4, 0.49}) {
+    for (const double beta : {0.8, 1.0, 30.0}) {
+      ExtendedUnifiedCamera<double>::Params p;
+      p << 1, 1, 0, 0, alpha, beta;
+      const ExtendedUnifiedCamera<double> cam(p);
+      const std::vector<double> angles = {0, 1e-5, 0.3, 0.785, 2, 4};
+      const int radii = 13;  // 1 to 1e3
+      const int n = radii * int(angles.size());
+      Points2<double> m(2, n);
+      for (int i = 0; i < n; ++i) {
+        const double r = std::pow(10.0, 0.25 * (i % radii)), angle = angles[std::size_t(i / radii)];
+        m.col(i) << r * std::cos(angle), r * std::sin(angle);
+      }
+      Points3<double> rays(3, n), d_batch;
+      ValidMask valid(n);
+      unproject_points(cam, m, rays, valid, &d_batch);
+      double worst = 0, worst_batch = 0;
+      for (int i = 0; i < n; ++i) {
+        Eigen::Vector3d ray;
+        Eigen::Matrix<double, 3, 2> d;
+        ASSERT_TRUE(cam.unproject(m.col(i), ray, &d)) << alpha << " " << m.col(i).transpose();
+        ASSERT_TRUE(valid(i));
+        const auto ref = eucm_d_ray_d_m(alpha, beta, m(0, i), m(1, i));
+        worst = std::max(worst, column_error(d, ref));
+        worst_batch = std::max(worst_batch, column_error(d_batch.middleCols<2>(2 * i), ref));
+      }
+      // 16 ulps: the closed form rounds about twenty times (measured: at most 6).
+      EXPECT_LE(worst, 16 * eps) << "alpha " << alpha << " beta " << beta;
+      EXPECT_LE(worst_batch, 16 * eps) << "alpha " << alpha << " beta " << beta;
+    }
+  }
+}
+
+// Mei's model with xi = 1 (a parabolic mirror) sees up to the negative axis, and pixels far from
+// the centre look just beside it, where z + xi d cancelled: 1e4 normalised units out the round
+// trip missed by 5e-9 of the radius, 1e7 out by 3 % (fuzz_models_native). Behind the camera the
+// projection now takes (xi^2 rho^2 + (xi^2 - 1) z^2) / (xi d - z), in the batch kernel too.
+TEST(OmnidirectionalParabolic, FarPixelsRoundTrip) {
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (const bool distorted : {false, true}) {
+    Omnidirectional<double>::Params p;
+    p << 760, 760, 320, 240, 1, 0, 0, 0, 0;
+    if (distorted) p.tail<4>() << -0.2, 0.1, 0.001, 0.001;
+    const Omnidirectional<double> cam(p);
+    const int n = 40;
+    Points3<double> rays(3, n);
+    Points2<double> pixels(2, n);
+    double worst = 0;
+    for (int i = 0; i < n; ++i) {
+      const double r = std::pow(10.0, 0.2 * i), angle = 0.4 + 0.9 * i;  // 1 to 1e8
+      pixels.col(i) =
+          Eigen::Vector2d(320, 240) + 760 * r * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+      Eigen::Vector3d ray;
+      Eigen::Vector2d back;
+      ASSERT_TRUE(cam.unproject(pixels.col(i), ray)) << distorted << " " << r;
+      rays.col(i) = ray;
+      ASSERT_TRUE(cam.project(ray, back)) << distorted << " " << r;
+      worst = std::max(worst, (back - pixels.col(i)).norm() / (760 * r));
+    }
+    // 64 ulps of the radius: a few dozen roundings each way (measured: at most about 5).
+    EXPECT_LE(worst, 64 * eps) << "distorted " << distorted;
+    Points2<double> uv(2, n);
+    ValidMask valid(n);
+    project_points(cam, rays, uv, valid);
+    for (int i = 0; i < n; ++i) {
+      Eigen::Vector2d expected;
+      ASSERT_EQ(valid(i), cam.project(rays.col(i), expected)) << i;
+      const double scale = (expected - Eigen::Vector2d(320, 240)).norm();
+      EXPECT_LE((uv.col(i) - expected).norm(), 16 * eps * scale) << i;
+    }
+  }
 }
 
 /// Values of every sign and magnitude T holds, 10^-e to 10^e in steps of 10^step, and 0.

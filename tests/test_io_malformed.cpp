@@ -224,6 +224,21 @@ TEST(MalformedText, NumbersOutOfRange) {
           "resolution": [[640, 480]]}})";
   expect_error(basalt(kb4), "b.json", "value0.intrinsics[0].intrinsics.k3",
                "k3 1.0e+246 is out of range [-100.0, 100.0]");
+  // Radial-tangential coefficients within +-1000 (detail::RadTan::max_coefficient()), the
+  // field that holds them named: Kalibr's distortion_coeffs of an omni and a pinhole camera.
+  const auto kalibr = [](const std::string& model, const std::string& coeffs) {
+    const std::string intrinsics =
+        model == "omni" ? "[1.7, 1500, 1500, 640, 480]" : "[1500, 1500, 640, 480]";
+    const std::string text = "cam0:\n  camera_model: " + model + "\n  intrinsics: " + intrinsics +
+                             "\n  distortion_model: radtan\n  distortion_coeffs: " + coeffs +
+                             "\n  resolution: [1280, 960]\n";
+    return [text] { fio::parse_kalibr(text, "c.yaml"); };
+  };
+  EXPECT_NO_THROW(kalibr("omni", "[-1000, 1000, 0.001, -0.001]")());
+  expect_error(kalibr("omni", "[-0.17, 0.3, 1.7e38, 1e33]"), "c.yaml", "cam0.distortion_coeffs",
+               "p1 1.7e+38 is out of range [-1000.0, 1000.0]");
+  expect_error(kalibr("pinhole", "[-0.28, 1000.5, 0, 0]"), "c.yaml", "cam0.distortion_coeffs",
+               "k2 1000.5 is out of range [-1000.0, 1000.0]");
 
   std::ifstream in(kData + "opencv_fisheye.yaml");
   std::stringstream text;

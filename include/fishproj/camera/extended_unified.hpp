@@ -173,9 +173,21 @@ bool ExtendedUnifiedCamera<T>::unproject(const Eigen::MatrixBase<D1>& uv,
     const Eigen::Matrix<T, 3, 1> r(ray(0), ray(1), ray(2));
     const Eigen::Matrix<T, 3, 3> p = detail::d_normalized(r, norm_inv);
     const T g = T(2) * beta * dmz_db;  // dmz / d(mx, my) = g (mx, my)
-    Eigen::Matrix<T, 3, 2> d_v_d_m;
-    d_v_d_m << T(1), T(0), T(0), T(1), g * m[0], g * m[1];
-    const Eigen::Matrix<T, 3, 2> d_ray_d_m = p * d_v_d_m;
+    // d ray / d m = (I - r r^T) / |v| (I; g m^T) = ((q (r2 I - m m^T) + mz h I); -h m^T) / |v|^3
+    // with q = 1 + mz g and h = mz - g r2. Far out, where the ray tends to a limit direction
+    // (alpha < 0.5) or nears the rim, h is small and (I - r r^T) (1, 0, g mx) cancelled in all
+    // but a few digits: h in closed form instead, h = nu / (s den^2),
+    // nu = alpha + alpha (2 - 4 alpha + alpha^2) b + (1 - alpha) (1 + alpha^2 b) s, b = beta r2.
+    const T nu = alpha + br2 * (alpha * (T(2) - T(4) * alpha + alpha * alpha)) +
+                 (T(1) - alpha) * (T(1) + alpha * alpha * br2) * s;
+    const T h = nu / (s * den * den) * norm_inv;  // h / |v|
+    const T q = T(1) + mz * g;
+    const T qxy = -q * r[0] * r[1];
+    Eigen::Matrix<T, 3, 2> d_ray_d_m;
+    d_ray_d_m << q * r[1] * r[1] + r[2] * h, qxy,  //
+        qxy, q * r[0] * r[0] + r[2] * h,           //
+        -h * r[0], -h * r[1];
+    d_ray_d_m *= norm_inv;
     if (detail::wants(d_ray_d_uv))
       detail::assign(d_ray_d_uv, detail::d_ray_d_uv_from_m(params_, d_ray_d_m));
     if (detail::wants(d_ray_d_params)) {

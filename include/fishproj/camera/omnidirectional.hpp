@@ -34,10 +34,11 @@ namespace fishproj {
 /// a unit ray by construction; less an ulp at the rim, where the Jacobian is infinite.
 ///
 /// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$, \f$\xi \notin [0, 1000]\f$,
-/// or any parameter not finite), NaN or infinite inputs, inputs whose magnitude T cannot square
-/// with full precision, and inputs outside \f$\Omega\f$ / \f$\Theta\f$ (and \f$z + \xi d \le
-/// \epsilon d\f$). When true, the outputs and Jacobians are finite. When false the outputs (and
-/// requested Jacobians) are still written; they may be non-finite and must not be used.
+/// a distortion coefficient beyond \f$\pm 1000\f$, or any parameter not finite), NaN or infinite
+/// inputs, inputs whose magnitude T cannot square with full precision, and inputs outside
+/// \f$\Omega\f$ / \f$\Theta\f$ (and \f$z + \xi d \le \epsilon d\f$). When true, the outputs and
+/// Jacobians are finite. When false the outputs (and requested Jacobians) are still written; they
+/// may be non-finite and must not be used.
 ///
 /// \tparam T float, double, ceres::Jet, or any scalar with the usual operators.
 template <class T>
@@ -58,9 +59,13 @@ class Omnidirectional {
   /// finite for every point in range, in float too (xi = 1.6e31 made z + xi |p| infinite and a
   /// valid point's Jacobian NaN).
   static T max_xi() { return T(1000); }
-  /// True when fx, fy > 0, 0 <= xi <= max_xi() and all parameters are finite.
+  /// The largest |k_i|, |p_i| taken: 1000 (detail::RadTan::max_coefficient()).
+  static T max_coefficient() { return detail::RadTan<T>::max_coefficient(); }
+  /// True when fx, fy > 0, 0 <= xi <= max_xi(), every |k_i|, |p_i| <= max_coefficient() and all
+  /// parameters are finite.
   bool params_valid() const {
-    return detail::intrinsics_valid(params_) && params_[4] >= T(0) && params_[4] <= max_xi();
+    return detail::intrinsics_valid(params_) && params_[4] >= T(0) && params_[4] <= max_xi() &&
+           detail::RadTan<T>::coefficients_valid(params_, 5, 4);
   }
 
   /// Projects a 3D point to pixels; optional 2x3 and 2x9 Jacobians.
@@ -103,9 +108,14 @@ bool Omnidirectional<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::Matr
   const T x = T(point(0)), y = T(point(1)), z = T(point(2));
   const T xi = params_[4];
   const detail::RadTan<T> dist = distortion();
-  const T n2 = x * x + y * y + z * z;
+  const T rho2 = x * x + y * y;
+  const T n2 = rho2 + z * z;
   const T d = sqrt(n2);
-  const T den = z + xi * d;
+  // Behind the camera (z < 0, a mirror's or a wide lens's rays) z + xi d cancels; there the
+  // form (xi^2 rho^2 + (xi^2 - 1) z^2) / (xi d - z) (a ray 1e-7 from the negative axis with
+  // xi = 1 once came back 3 % off its pixel). Likewise d den / d z = 1 + xi z / d.
+  const bool back = z < T(0);
+  const T den = back ? (xi * xi * rho2 + (xi * xi - T(1)) * z * z) / (xi * d - z) : z + xi * d;
   const T den_inv = T(1) / den;
   const Eigen::Matrix<T, 2, 1> p(x * den_inv, y * den_inv);
   const Eigen::Matrix<T, 2, 1> m = dist.distort(p);
@@ -115,7 +125,9 @@ bool Omnidirectional<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::Matr
   if (detail::wants(d_uv_d_point)) {
     // d den / d p = (xi x / d, xi y / d, 1 + xi z / d).
     const T c = xi / d * den_inv;
-    const T e = (T(1) + xi * z / d) * den_inv;
+    const T dden_dz =
+        back ? (rho2 + (T(1) - xi * xi) * z * z) / (d * (d - xi * z)) : T(1) + xi * z / d;
+    const T e = dden_dz * den_inv;
     Eigen::Matrix<T, 2, 3> d_p;
     d_p << den_inv - p[0] * x * c, -p[0] * y * c, -p[0] * e,  //
         -p[1] * x * c, den_inv - p[1] * y * c, -p[1] * e;

@@ -42,11 +42,11 @@ namespace fishproj {
 /// ray that does not project back to the pixel (OpenCV's cv::undistortPoints runs a fixed
 /// number of fixed-point steps and returns whatever it reached).
 ///
-/// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$ or any parameter not
-/// finite), NaN or infinite inputs, inputs whose magnitude T cannot square with full precision,
-/// and inputs outside the domains above. When true, the outputs and Jacobians are finite.
-/// When false the outputs (and requested Jacobians) are still written; they may be non-finite
-/// and must not be used.
+/// Validity: false for out-of-range parameters (\f$f_x, f_y \le 0\f$, a coefficient beyond
+/// \f$\pm 1000\f$, or any parameter not finite), NaN or infinite inputs, inputs whose magnitude T
+/// cannot square with full precision, and inputs outside the domains above. When true, the outputs
+/// and Jacobians are finite. When false the outputs (and requested Jacobians) are still written;
+/// they may be non-finite and must not be used.
 ///
 /// \tparam T float, double, ceres::Jet, or any scalar with the usual operators.
 template <class T>
@@ -63,8 +63,14 @@ class PinholeRadTan {
 
   const Params& params() const { return params_; }
   Params& params() { return params_; }
-  /// True when fx, fy > 0 and all parameters are finite.
-  bool params_valid() const { return detail::intrinsics_valid(params_); }
+  /// The largest |k_i|, |p_i| taken: 1000 (detail::RadTan::max_coefficient()).
+  static T max_coefficient() { return detail::RadTan<T>::max_coefficient(); }
+  /// True when fx, fy > 0, every |k_i|, |p_i| <= max_coefficient() and all parameters are
+  /// finite.
+  bool params_valid() const {
+    return detail::intrinsics_valid(params_) &&
+           detail::RadTan<T>::coefficients_valid(params_, 4, 5);
+  }
 
   /// Projects a 3D point to pixels; optional 2x3 and 2x9 Jacobians.
   template <class D1, class D2, class J1 = std::nullptr_t, class J2 = std::nullptr_t>

@@ -132,15 +132,6 @@ inline std::optional<std::pair<int, std::string>> find_bad_param(const AnyCamera
     if (!(p[4] >= -1 && p[4] <= 1)) return bad(4, format_double(p[4]) + " is out of range [-1, 1]");
     if (!(p[5] >= 0 && p[5] <= 1)) return bad(5, format_double(p[5]) + " is out of range [0, 1]");
   }
-  if (camera.name() == KannalaBrandt4<double>::kName) {
-    const double k_max = KannalaBrandt4<double>::max_coefficient();
-    for (int i = 4; i < 8; ++i) {
-      if (std::abs(p[i]) > k_max) {
-        return bad(i, format_double(p[i]) + " is out of range [-" + format_double(k_max) + ", " +
-                          format_double(k_max) + "]");
-      }
-    }
-  }
   const std::string_view model = camera.name();
   if (model == UnifiedCamera<double>::kName || model == ExtendedUnifiedCamera<double>::kName) {
     if (!(p[4] >= 0 && p[4] <= 1)) return bad(4, format_double(p[4]) + " is out of range [0, 1]");
@@ -164,6 +155,26 @@ inline std::optional<std::pair<int, std::string>> find_bad_param(const AnyCamera
   if (model == Omnidirectional<double>::kName && !(p[4] <= Omnidirectional<double>::max_xi())) {
     return bad(
         4, format_double(p[4]) + " is above " + format_double(Omnidirectional<double>::max_xi()));
+  }
+  // Distortion coefficients within +-max_coefficient(): KB4's k1..k4, radtan's k1 k2 p1 p2 k3,
+  // omni's k1 k2 p1 p2 (the parameters from `first` on).
+  int first = int(p.size());
+  double k_max = 0;
+  if (model == KannalaBrandt4<double>::kName) {
+    first = 4;
+    k_max = KannalaBrandt4<double>::max_coefficient();
+  } else if (model == PinholeRadTan<double>::kName) {
+    first = 4;
+    k_max = PinholeRadTan<double>::max_coefficient();
+  } else if (model == Omnidirectional<double>::kName) {
+    first = 5;
+    k_max = Omnidirectional<double>::max_coefficient();
+  }
+  for (int i = first; i < p.size(); ++i) {
+    if (std::abs(p[i]) > k_max) {
+      return bad(i, format_double(p[i]) + " is out of range [-" + format_double(k_max) + ", " +
+                        format_double(k_max) + "]");
+    }
   }
   if (!camera.params_valid()) return bad(0, "and the other parameters are invalid together");
   return std::nullopt;

@@ -173,7 +173,10 @@ struct CalibrationModelTraits<PinholeRadTan> : detail::calib::NoProfile {
   static Eigen::Matrix<double, 9, 1> start(double f, double cx, double cy) {
     return (Eigen::Matrix<double, 9, 1>() << f, f, cx, cy, 0, 0, 0, 0, 0).finished();
   }
-  static std::vector<std::array<double, 3>> bounds() { return {}; }
+  static std::vector<std::array<double, 3>> bounds() {
+    const double k = PinholeRadTan<double>::max_coefficient();
+    return {{4, -k, k}, {5, -k, k}, {6, -k, k}, {7, -k, k}, {8, -k, k}};
+  }
 };
 
 template <>
@@ -186,7 +189,9 @@ struct CalibrationModelTraits<Omnidirectional> : detail::calib::NoProfile {
     return (Eigen::Matrix<double, 9, 1>() << 2 * f, 2 * f, cx, cy, 1, 0, 0, 0, 0).finished();
   }
   static std::vector<std::array<double, 3>> bounds() {
-    return {{4, 0, Omnidirectional<double>::max_xi()}};
+    const double k = Omnidirectional<double>::max_coefficient();
+    return {
+        {4, 0, Omnidirectional<double>::max_xi()}, {5, -k, k}, {6, -k, k}, {7, -k, k}, {8, -k, k}};
   }
 };
 

@@ -294,9 +294,13 @@ struct Kernel<Omnidirectional<T>> {
   template <bool kJac>
   Mask<T> project(const P (&point)[3], P (&uv)[2], P* j) const {
     const P &x = point[0], &y = point[1], &z = point[2];
-    const P n2 = x * x + y * y + z * z;
+    const P rho2 = x * x + y * y;
+    const P n2 = rho2 + z * z;
     const P d = sqrt(n2);
-    const P den = z + P(xi) * d;
+    // As Omnidirectional::project: without the cancellation of z + xi d behind the camera.
+    const Mask<T> back = z < P(T(0));
+    const P den = select(back, (P(xi_sq) * rho2 + P(-one_minus_xi_sq) * z * z) / (P(xi) * d - z),
+                         z + P(xi) * d);
     const P den_inv = T(1) / den;
     const P px = x * den_inv, py = y * den_inv;
     P mx, my, j00, off, j11;
@@ -305,7 +309,9 @@ struct Kernel<Omnidirectional<T>> {
     dist.d_point(px, py, j00, off, j11);
     if constexpr (kJac) {
       const P c = P(xi) / d * den_inv;
-      const P e = (T(1) + P(xi) * z / d) * den_inv;
+      const P dden_dz = select(back, (rho2 + P(one_minus_xi_sq) * z * z) / (d * (d - P(xi) * z)),
+                               T(1) + P(xi) * z / d);
+      const P e = dden_dz * den_inv;
       const P a00 = den_inv - px * x * c, a01 = -px * y * c, a02 = -px * e;
       const P a10 = -py * x * c, a11 = den_inv - py * y * c, a12 = -py * e;
       k.d_uv_d_point(j00 * a00 + off * a10, j00 * a01 + off * a11, j00 * a02 + off * a12,

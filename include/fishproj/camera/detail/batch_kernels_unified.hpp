@@ -20,6 +20,7 @@ struct Kernel<ExtendedUnifiedCamera<T>> {
   using P = Pack<T>;
   Intrinsics<T> k;
   T alpha, beta, one_minus_alpha, two_alpha_minus_one, alpha_sq, alpha_sq_beta, alpha_beta;
+  T h_linear;  // alpha (2 - 4 alpha + alpha^2), b's coefficient in h's numerator
   T minus_w;
   bool alpha_le_half;
   T eps = epsilon<T>();
@@ -33,6 +34,7 @@ struct Kernel<ExtendedUnifiedCamera<T>> {
         alpha_sq(alpha * alpha),
         alpha_sq_beta(alpha * alpha * beta),
         alpha_beta(alpha * beta),
+        h_linear(alpha * (T(2) - T(4) * alpha + alpha * alpha)),
         minus_w(-model.projection_bound()),
         alpha_le_half(alpha <= T(0.5)) {}
 
@@ -77,15 +79,18 @@ struct Kernel<ExtendedUnifiedCamera<T>> {
     ray[1] = my * norm_inv;
     ray[2] = mz * norm_inv;
     if constexpr (kJac) {
+      // As ExtendedUnifiedCamera::unproject: h = mz - g r2 in closed form.
       const P ds_db = P(-two_alpha_minus_one) / (T(2) * s);
       const P dmz_db = (P(-alpha_sq) - mz * P(alpha) * ds_db) / den;
       const P g = T(2) * P(beta) * dmz_db;
-      const P zero(T(0)), one(T(1));
-      const P dv[6] = {one, zero, zero, one, g * mx, g * my};
-      P d_ray_d_m[6];
-      d_normalized_times(ray, norm_inv, dv, d_ray_d_m);
-      k.d_ray_d_uv(d_ray_d_m[0], d_ray_d_m[1], d_ray_d_m[2], d_ray_d_m[3], d_ray_d_m[4],
-                   d_ray_d_m[5], j);
+      const P nu =
+          P(alpha) + br2 * P(h_linear) + P(one_minus_alpha) * (T(1) + P(alpha_sq) * br2) * s;
+      const P h = nu / (s * den * den) * norm_inv;
+      const P q = T(1) + mz * g;
+      const P qxy = -q * ray[0] * ray[1];
+      k.d_ray_d_uv((q * ray[1] * ray[1] + ray[2] * h) * norm_inv, qxy * norm_inv, qxy * norm_inv,
+                   (q * ray[0] * ray[0] + ray[2] * h) * norm_inv, -h * ray[0] * norm_inv,
+                   -h * ray[1] * norm_inv, j);
     }
     return image_norm2_in_range(r2) & image_norm2_in_range(br2) &
            (Mask<T>::all(alpha_le_half) | (s2 > P(eps))) & isfinite(ray[2]);

@@ -25,6 +25,22 @@ template <class T>
 struct RadTan {
   RadTanCoeffs<T> c;
 
+  /// The largest |k_i|, |p_i| taken: 1000. Published radial-tangential calibrations have
+  /// coefficients below 2 (EuRoC's k1 = -0.28; strong wide-angle fits a few tenths to a few
+  /// units), so it excludes no lens; it keeps the constants times coefficients of the Jacobians
+  /// finite (a float p1 = 1.7e38 made 6 p1 infinite, and a valid point's Jacobian NaN).
+  static T max_coefficient() { return T(1000); }
+  /// True when params[first], ..., params[first + count - 1] lie within +-max_coefficient()
+  /// (false for NaN).
+  template <class Params>
+  static bool coefficients_valid(const Params& params, int first, int count) {
+    bool ok = true;
+    for (int i = first; i < first + count; ++i) {
+      ok = ok && params[i] >= -max_coefficient() && params[i] <= max_coefficient();
+    }
+    return ok;
+  }
+
   T radial(const T& r2) const { return T(1) + r2 * (c[0] + r2 * (c[1] + r2 * c[4])); }
   T radial_dr2(const T& r2) const { return c[0] + r2 * (T(2) * c[1] + r2 * T(3) * c[4]); }
   /// The slope of the radial map r -> r R(r^2) at r2 = r^2: 1 + 3 k1 r2 + 5 k2 r2^2 + 7 k3 r2^3.
