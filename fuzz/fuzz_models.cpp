@@ -14,7 +14,8 @@
 ///  - round trips: a valid pixel unprojected and projected again comes back, to a tolerance
 ///    relative to the pixel's magnitude and the conditioning (see round_trip_tolerance());
 ///  - the batch functions give the scalar flags, and outputs and Jacobians within a few ulps
-///    of the scalar ones (they differ only through atan2 / sin / cos, see batch.hpp).
+///    of the scalar ones (they differ only through atan2 / sin / cos, see batch.hpp), or for a
+///    Jacobian ill-conditioned in its input, within how far the scalar one moves 16 ulps away.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -185,21 +186,63 @@ class Checker {
   }
 
   /// The batch result of one point against the scalar one: the same flag; outputs within
-  /// 64 ulps of the pixel's (ray's) scale, Jacobians within 64 ulps of their largest entry.
-  /// 64: the batch code differs from the scalar only in atan2 / sin / cos (within an ulp,
-  /// simd_math.hpp), which later operations amplify by at most the model's own few dozen.
-  template <class A, class B, class JA, class JB>
+  /// 64 ulps of the pixel's (ray's) scale, Jacobians within 64 ulps of their largest entry plus
+  /// their spread (below). 64: the batch code differs from the scalar only in atan2 / sin / cos
+  /// (within an ulp, simd_math.hpp), which later operations amplify by at most the model's own
+  /// few dozen.
+  template <class A, class B, class JA, class JB, class Spread>
   void same_as_scalar(const char* what, bool ok_batch, bool ok_scalar, const A& out_batch,
-                      const B& out_scalar, const JA& j_batch, const JB& j_scalar,
-                      double scale) const {
+                      const B& out_scalar, const JA& j_batch, const JB& j_scalar, double scale,
+                      const Spread& spread) const {
     if (ok_batch != ok_scalar) fail(std::string(what) + ": batch flag differs from the scalar");
     if (!ok_scalar) return;
     if (!(max_abs((out_batch - out_scalar).eval()) <= 64 * eps_ * scale)) {
       fail(std::string(what) + ": batch output differs from the scalar");
     }
-    if (!(max_abs((j_batch - j_scalar).eval()) <= 64 * eps_ * max_abs(j_scalar))) {
+    const double miss = max_abs((j_batch - j_scalar).eval());
+    if (!(miss <= 64 * eps_ * max_abs(j_scalar)) &&
+        !(miss <= 64 * eps_ * max_abs(j_scalar) + spread())) {
       fail(std::string(what) + ": batch Jacobian differs from the scalar");
     }
+  }
+
+  /// How far the scalar Jacobian itself moves over inputs a few ulps away: each coordinate moved
+  /// by 16 ulps and, for a point, its angle theta off the axis by 4 ulps of theta (the batch's
+  /// atan2 is within an ulp of std's, which is within an ulp itself; a point at 90 degrees has
+  /// a theta its coordinates hardly move). Where the Jacobian is ill-conditioned in its input
+  /// the batch's differences are amplified as much: KB4 where the polynomial's slope
+  /// 1 + 3 k1 theta^2 + ... + 9 k4 theta^8 cancels (k1 = -0.3, k4 = 1e-3 at 119 degrees, to
+  /// 0.04; k4 = -0.0028 at 90 degrees, to 0.06) moves 100 to 360 ulps per ulp of theta. A batch
+  /// Jacobian within that much of the scalar is the Jacobian of an input a few ulps away.
+  template <class V, class J, class Eval>
+  double spread(const V& input, const J& j, const Eval& eval) const {
+    double worst = 0;
+    const auto at = [&](const V& moved) {
+      J j_moved;
+      if (moved.allFinite() && eval(moved, j_moved)) {
+        worst = std::max(worst, max_abs((j_moved - j).eval()));
+      }
+    };
+    for (int k = 0; k < input.size(); ++k) {
+      for (const double sign : {-1.0, 1.0}) {
+        V moved = input;
+        moved[k] = T(double(input[k]) * (1 + sign * 16 * eps_));
+        at(moved);
+      }
+    }
+    if constexpr (V::SizeAtCompileTime == 3) {
+      const Eigen::Vector3d p = input.template cast<double>();
+      const double rho = p.template head<2>().norm(), d = p.norm();
+      const double theta = std::atan2(rho, p[2]);
+      for (const double sign : {-1.0, 1.0}) {
+        const double moved_theta = theta * (1 + sign * 4 * eps_);
+        const double scale = rho > 0 ? d * std::sin(moved_theta) / rho : 0;
+        at(Eigen::Vector3d(p[0] * scale, p[1] * scale, d * std::cos(moved_theta))
+               .template cast<T>()
+               .eval());
+      }
+    }
+    return worst;
   }
 
   void run(ByteReader& in) const {
@@ -235,9 +278,16 @@ class Checker {
     fishproj::project_points(cam_, points, uv_plain, ok_plain);
     if ((ok_plain != ok_pb).any()) fail("project_points' flags depend on the Jacobians");
     for (int i = 0; i < n; ++i) {
+      const V3 point = points.col(i);
       same_as_scalar("project_points", ok_pb(i), ok_p(i), uv_b.col(i), uv.col(i),
                      d_uv_b.template middleCols<3>(3 * i), d_uv[std::size_t(i)],
-                     max_abs(uv.col(i)) + c_ + f_);
+                     max_abs(uv.col(i)) + c_ + f_, [&] {
+                       return spread(point, d_uv[std::size_t(i)],
+                                     [&](const V3& p, Eigen::Matrix<T, 2, 3>& j) {
+                                       V2 u;
+                                       return cam_.project(p, u, &j);
+                                     });
+                     });
     }
     if (fishproj::unproject_points(cam_, pixels, rays_b, ok_ub, &d_ray_b) != count(ok_ub)) {
       fail("unproject_points' count differs from its flags");
@@ -246,8 +296,15 @@ class Checker {
     fishproj::unproject_points(cam_, pixels, rays_plain, ok_plain);
     if ((ok_plain != ok_ub).any()) fail("unproject_points' flags depend on the Jacobians");
     for (int i = 0; i < n; ++i) {
+      const V2 pixel = pixels.col(i);
       same_as_scalar("unproject_points", ok_ub(i), ok_u(i), rays_b.col(i), rays.col(i),
-                     d_ray_b.template middleCols<2>(2 * i), d_ray[std::size_t(i)], 1.0);
+                     d_ray_b.template middleCols<2>(2 * i), d_ray[std::size_t(i)], 1.0, [&] {
+                       return spread(pixel, d_ray[std::size_t(i)],
+                                     [&](const V2& u, Eigen::Matrix<T, 3, 2>& j) {
+                                       V3 ray;
+                                       return cam_.unproject(u, ray, &j);
+                                     });
+                     });
     }
   }
 

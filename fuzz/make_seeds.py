@@ -122,6 +122,52 @@ def models():
         "050000be430000be4b000044000008004500db430ad7230000c072400000c072400000000000c07240"
         "000000c8db430ad72300c8db430ad73c6f1203bb17b7d13917000000"))
 
+    # Omni (float), tangential coefficients p1 = 1.7e38, p2 = 1.4e33: 6 p1 overflowed and a
+    # valid point's Jacobian was NaN; radial-tangential coefficients beyond +-1000 are now
+    # invalid (detail::RadTan::max_coefficient()). The input as the fuzzer found it.
+    write("models", "omni_float_tangential_overflow", bytes.fromhex(
+        "0a00009643000096430000a0430000704300000000000000000000000000ffff7efd188d76940000000000"
+        "00000000000000000000000000000000000000000000000000000000000000000000000000000000000000"
+        "0000000000000000000000ffffff03000000ffffffffffffff05000000cdcc4c3fcdcc4c3d0ad723bc0000"
+        "00000000000000000000000000000000803f0000803f0000004000004040000080bf000000243fcdcc4c3e"
+        "9a99993ecdcc4cbeffffff006f12833a000000000000803f0004000000000000000080bf0000a0400000a0"
+        "404100803f0000a043000070430000803f0000c8420000c8430000004000002044000000000000003f0000"
+        "48c20000432e00007a430000e0400000874500809248000080bf"))
+    # EUCM (double), fx = 0.0046, alpha = 0.4: a pixel 7e4 normalised units out, where the
+    # radial column of d ray / d m cancelled and the AVX batch Jacobian differed from the scalar
+    # by 1600 ulps (ExtendedUnifiedCamera::unproject now has h = mz - g r2 in closed form).
+    write("models", "eucm_double_far_jacobian", bytes.fromhex(
+        "120000ff0100c0723ffe00008500c0724000000000000074400000000000006e409a9999999999d93f9a99"
+        "99999999e93f0000000000000000000000000000803f0000803f0000004000f7bfbfff3f00200000000000"
+        "f0803f"))
+
+    # KB4 (double), k1 = -0.3, k4 = 1e-3, a point 119 degrees off the axis: the polynomial's
+    # slope cancels and moves 360 ulps per ulp of theta, so the batch Jacobian (atan2 an ulp
+    # from std's) differed from the scalar by 280 ulps; the harness now allows the scalar
+    # Jacobian's own spread over inputs 16 ulps away.
+    write("models", "kb4_double_ill_conditioned_jacobian", bytes.fromhex(
+        "100000000000c072400000000000c0724000000000000074400000000000006e40333333333333d3bf9a99"
+        "99999999393f7b14ae47e17a3abffca9f1d24d62503f000001000000000000000000000000000000000000"
+        "00f03f000000000000f03f00000000000000000900000000000000f0bffc53f1d24d62503f000000000000"
+        "009700000000003f9a9999999999c93f333333333334d33f9a9999999999c9bf000000000000f0bffc53f1"
+        "d24d62503f0000000000000097000000000000f03f00000000000000000000000000000099c93f33333333"
+        "3333d33f9a9a9999999999393f7b14ae47e17a000000000000000f0100000000000008a074400000000000"
+        "406f400000000000001c40"))
+    # KB4 (float), fy = 2.5e7, k4 = -0.0028, a point 90 degrees off the axis: the slope cancels
+    # to 0.06 and moves 130 ulps per ulp of theta, a theta the point's coordinates hardly move;
+    # the harness's spread also turns the point off the axis by 4 ulps of theta.
+    write("models", "kb4_float_right_angle", bytes.fromhex(
+        "050000be430000be4b0000020048433e80bf004f000000000000000000000037bbc1656648433ecdccf600"
+        "00000000c07740004d6260bf2d431cebe2363b3f2d431c999999c93f333333333333d33f9a999999cc"))
+    # Omni (double), xi = 1, a ray 1e-7 from the negative axis: z + xi d cancelled and the round
+    # trip missed its pixel by 3 %; behind the camera the projection now takes
+    # (xi^2 rho^2 + (xi^2 - 1) z^2) / (xi d - z).
+    write("models", "omni_double_behind", bytes.fromhex(
+        "150000000000c087400000000000c0874000000000000074400000000000006e40000000000000f03f9a99"
+        "99999999c9bf9a9999999999b93ffca9f1d24d62503ffca9f1d24d62503f000000fc1200000062503f0000"
+        "00fc0400fffffffffff90000f000c8420000c84300000040140000000000c072400000000000c072400000"
+        "0000002074400000000000006e40333333333333000020d3bf9a999999999944b93ffca9"))
+
 
 if __name__ == "__main__":
     readers()
