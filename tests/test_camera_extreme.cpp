@@ -434,13 +434,49 @@ TEST(DoubleSphereAlphaHalf, FarPixelsRoundTrip) {
         const Eigen::Vector2d uv = Eigen::Vector2d(320, 240) + 300 * m;
         Eigen::Vector3d ray;
         Eigen::Vector2d back;
-        ASSERT_TRUE(cam.unproject(uv, ray)) << xi << " " << r;
-        if (!cam.project(ray, back)) continue;  // xi = 1: far pixels are the axis itself
+        if (!cam.unproject(uv, ray)) {
+          // |xi| = 1: the pixels inside (xi = -1) or outside (xi = 1) the circle r = 1 / alpha,
+          // where xi mz <= 0, are the image of no point.
+          EXPECT_TRUE(std::abs(xi) == 1 && xi * (1 - 0.25 * r * r) <= 0) << xi << " " << r;
+          continue;
+        }
+        if (!cam.project(ray, back)) continue;  // rays at the edge of the domain
         worst = std::max(worst, (back - uv).norm() / (300 * r));
       }
     }
     // 64 ulps: a few dozen roundings each way (measured: at most about 12).
     EXPECT_LE(worst, 64 * std::numeric_limits<double>::epsilon()) << "xi " << xi;
+  }
+}
+
+// DS with |xi| = 1: the pixels where xi mz <= 0 (inside the circle r = 1 / alpha for xi = -1)
+// are the image of no point. They unprojected to the axis with a true flag (k = 0), and on the
+// circle itself (mz = 0) with a NaN Jacobian (fuzz_models: xi = -1, alpha = 0.3125, a pixel
+// 3.2 focal lengths out, where alpha^2 r^2 = 1). Outside the circle the rays are valid and come
+// back.
+TEST(DoubleSphereXiMinusOne, PixelsThatNoPointProjectToAreInvalid) {
+  DoubleSphere<double>::Params p;
+  p << 158.28, 158.27, 1.1820290050954744e-125, 4.5767114681873503e-246, -1, 0.3125;
+  const DoubleSphere<double> cam(p);
+  Eigen::Vector3d ray;
+  Eigen::Matrix<double, 3, 2> d_ray_d_uv;
+  Eigen::Matrix<double, 3, 6> d_ray_d_params;
+  EXPECT_FALSE(cam.unproject(Eigen::Vector2d(506.49599999631477, 0.0019320059227683924), ray,
+                             &d_ray_d_uv, &d_ray_d_params));
+  EXPECT_FALSE(cam.unproject(Eigen::Vector2d(0, 0), ray));
+  EXPECT_FALSE(cam.unproject(Eigen::Vector2d(400, 100), ray));  // r = 2.6 < 1 / alpha = 3.2
+  Points2<double> pixels(2, 3);
+  pixels << 506.49599999631477, 0, 400, 0.0019320059227683924, 0, 100;
+  Points3<double> rays(3, 3);
+  ValidMask valid(3);
+  EXPECT_EQ(unproject_points(cam, pixels, rays, valid), 0);
+  for (const double r : {3.3, 5.0, 50.0, 1e4}) {
+    const Eigen::Vector2d uv = 158.28 * r * Eigen::Vector2d(0.6, 0.8);
+    ASSERT_TRUE(cam.unproject(uv, ray, &d_ray_d_uv, &d_ray_d_params)) << r;
+    EXPECT_TRUE(d_ray_d_uv.allFinite() && d_ray_d_params.allFinite()) << r;
+    Eigen::Vector2d back;
+    ASSERT_TRUE(cam.project(ray, back)) << r;
+    EXPECT_LT((back - uv).norm(), 1e-9 * uv.norm()) << r;
   }
 }
 

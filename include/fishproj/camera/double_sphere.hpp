@@ -28,9 +28,12 @@ namespace fishproj {
 ///     \pi^{-1}(\mathbf{u}) = \frac{m_z \xi + \sqrt{m_z^2 + (1 - \xi^2) r^2}}{m_z^2 + r^2}
 ///     \begin{pmatrix} m_x \\ m_y \\ m_z \end{pmatrix} - \begin{pmatrix} 0 \\ 0 \\ \xi
 ///     \end{pmatrix}, \f]
-/// \f[ \Theta = \{\mathbf{u} \mid \alpha \le 0.5 \;\lor\; r^2 \le 1 / (2\alpha - 1)\}. \f]
-/// The ray is of unit length by construction. With \f$\xi = \alpha = 0\f$ the model is the
-/// pinhole.
+/// \f[ \Theta = \{\mathbf{u} \mid (\alpha \le 0.5 \;\lor\; r^2 \le 1 / (2\alpha - 1)) \;\land\;
+///     m_z \xi + \sqrt{m_z^2 + (1 - \xi^2) r^2} > 0\}; \f]
+/// the second condition excludes pixels only for \f$|\xi| = 1\f$: where \f$\xi m_z \le 0\f$
+/// (inside the circle \f$r = 1 / \alpha\f$ for \f$\xi = -1\f$, outside it for \f$\xi = 1\f$)
+/// no point projects. The ray is of unit length by construction. With \f$\xi = \alpha = 0\f$ the
+/// model is the pinhole.
 ///
 /// Validity: both functions return false when the parameters are out of range
 /// (\f$f_x, f_y \notin [10^{-6}, 10^{12}]\f$, \f$|c_x|, |c_y| > 10^{12}\f$, \f$\xi \notin [-1,
@@ -205,9 +208,12 @@ bool DoubleSphere<T>::unproject(const Eigen::MatrixBase<D1>& uv, Eigen::MatrixBa
   }
 
   // s2 > eps rather than >= 0 (r2 <= 1 / (2 alpha - 1)): on the rim itself d ray / d uv is
-  // infinite. ray(2) is NaN where mz^2 overflows (alpha near 0.5, huge r2).
+  // infinite. ray(2) is NaN where mz^2 overflows (alpha near 0.5, huge r2). num_k > 0: zero
+  // only for |xi| = 1 where xi mz <= 0, pixels that are the image of no point (k = 0 put them
+  // all on the axis, and mz = 0 made the Jacobian NaN).
   return params_valid() && detail::image_norm2_in_range(r2) &&
-         (alpha <= T(0.5) || s2 > detail::epsilon<T>()) && detail::is_finite(ray(2));
+         (alpha <= T(0.5) || s2 > detail::epsilon<T>()) && num_k > T(0) &&
+         detail::is_finite(ray(2));
 }
 
 }  // namespace fishproj

@@ -247,7 +247,7 @@ struct Kernel<DoubleSphere<T>> {
                    dz_dr2 * g0, dz_dr2 * g1, j);
     }
     return image_norm2_in_range(r2) & (Mask<T>::all(alpha_le_half) | (s2 > P(eps))) &
-           isfinite(ray[2]);
+           (num_k > P(T(0))) & isfinite(ray[2]);
   }
 };
 
