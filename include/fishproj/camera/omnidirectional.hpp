@@ -114,9 +114,11 @@ bool Omnidirectional<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::Matr
   // Behind the camera (z < 0, a mirror's or a wide lens's rays) z + xi d cancels; there the
   // form (xi^2 rho^2 + (xi^2 - 1) z^2) / (xi d - z) (a ray 1e-7 from the negative axis with
   // xi = 1 once came back 3 % off its pixel). Likewise d den / d z = 1 + xi z / d.
+  // den = den_num / den_den, in one division with its inverse.
   const bool back = z < T(0);
-  const T den = back ? (xi * xi * rho2 + (xi * xi - T(1)) * z * z) / (xi * d - z) : z + xi * d;
-  const T den_inv = T(1) / den;
+  const T den_num = back ? xi * xi * rho2 + (xi * xi - T(1)) * z * z : z + xi * d;
+  const T den_den = back ? xi * d - z : T(1);  // > 0
+  const T den_inv = den_den / den_num;
   const Eigen::Matrix<T, 2, 1> p(x * den_inv, y * den_inv);
   const Eigen::Matrix<T, 2, 1> m = dist.distort(p);
   detail::write_pixel(params_, m[0], m[1], uv);
@@ -145,7 +147,7 @@ bool Omnidirectional<T>::project(const Eigen::MatrixBase<D1>& point, Eigen::Matr
   }
 
   return params_valid() && detail::point_norm2_in_range(n2) && z > -projection_bound() * d &&
-         den > detail::epsilon<T>() * d && dist.valid_at(p, j_dist) &&
+         den_num > detail::epsilon<T>() * d * den_den && dist.valid_at(p, j_dist) &&
          detail::image_norm2_in_range(m.squaredNorm());  // as unproject() requires
 }
 

@@ -297,11 +297,16 @@ struct Kernel<Omnidirectional<T>> {
     const P rho2 = x * x + y * y;
     const P n2 = rho2 + z * z;
     const P d = sqrt(n2);
-    // As Omnidirectional::project: without the cancellation of z + xi d behind the camera.
+    // As Omnidirectional::project: without the cancellation of z + xi d behind the camera (the
+    // other form only where a lane is behind: in front it would cost a division per point).
     const Mask<T> back = z < P(T(0));
-    const P den = select(back, (P(xi_sq) * rho2 + P(-one_minus_xi_sq) * z * z) / (P(xi) * d - z),
-                         z + P(xi) * d);
-    const P den_inv = T(1) / den;
+    const bool any_back = any(back);
+    P den_num = z + P(xi) * d, den_den(T(1));
+    if (any_back) {
+      den_num = select(back, P(xi_sq) * rho2 + P(-one_minus_xi_sq) * z * z, den_num);
+      den_den = select(back, P(xi) * d - z, den_den);
+    }
+    const P den_inv = den_den / den_num;
     const P px = x * den_inv, py = y * den_inv;
     P mx, my, j00, off, j11;
     dist.distort(px, py, mx, my);
@@ -309,15 +314,18 @@ struct Kernel<Omnidirectional<T>> {
     dist.d_point(px, py, j00, off, j11);
     if constexpr (kJac) {
       const P c = P(xi) / d * den_inv;
-      const P dden_dz = select(back, (rho2 + P(one_minus_xi_sq) * z * z) / (d * (d - P(xi) * z)),
-                               T(1) + P(xi) * z / d);
+      P dden_dz = T(1) + P(xi) * z / d;
+      if (any_back) {
+        dden_dz =
+            select(back, (rho2 + P(one_minus_xi_sq) * z * z) / (d * (d - P(xi) * z)), dden_dz);
+      }
       const P e = dden_dz * den_inv;
       const P a00 = den_inv - px * x * c, a01 = -px * y * c, a02 = -px * e;
       const P a10 = -py * x * c, a11 = den_inv - py * y * c, a12 = -py * e;
       k.d_uv_d_point(j00 * a00 + off * a10, j00 * a01 + off * a11, j00 * a02 + off * a12,
                      off * a00 + j11 * a10, off * a01 + j11 * a11, off * a02 + j11 * a12, j);
     }
-    return point_norm2_in_range(n2) & (z > P(minus_w) * d) & (den > P(eps) * d) &
+    return point_norm2_in_range(n2) & (z > P(minus_w) * d) & (den_num > P(eps) * d * den_den) &
            dist.valid_at(px, py, j00, off, j11) & image_norm2_in_range(mx * mx + my * my);
   }
 
